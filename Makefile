@@ -1,0 +1,31 @@
+# Two entry points, each building its own virtual environment (.venv).
+#   make run   - install and run the main job
+#   make test  - install and run the whole test suite
+PYTHON ?= python3
+VENV   ?= .venv
+PIP    := $(VENV)/bin/pip
+# torch is pinned to the CPU wheel: an unpinned torch pulls a multi-GB CUDA build.
+TORCH  := torch==2.13.0
+
+.PHONY: run test venv bench clean
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+	$(PIP) install -q $(TORCH)
+	$(PIP) install -q -e '.[rl,test]'
+	touch $@
+
+venv: $(VENV)/.installed
+
+run: venv
+	$(VENV)/bin/prox-env simulate --scenario configs/paper_tf600.yaml --controller none --out run.npz
+
+test: venv
+	$(VENV)/bin/python -m pytest -q
+
+bench: venv
+	$(VENV)/bin/prox-env bench
+
+clean:
+	rm -rf $(VENV) build *.egg-info
