@@ -1,0 +1,108 @@
+"""The ``prox-env`` command line.
+
+    prox-env simulate --scenario configs/paper_tf600.yaml --controller none --out run.npz [--json]
+    prox-env bench [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+CONTROLLER_CHOICES = ("none", "zero", "random", "tsmc", "avftc")
+
+
+def _format_metrics(metrics: dict) -> str:
+    from .scoring import METRIC_KEYS
+    labels = {
+        "att_err_deg": ("||Theta(tf)||", "deg"), "pos_err_m": ("||a(tf)||", "m"),
+        "vel_err_mps": ("||t(tf)||", "m/s"), "angvel_err_radps": ("||omega(tf)||", "rad/s"),
+        "delta_v_mps": ("delta-v", "m/s"), "torque_impulse_Nms": ("int ||tau|| dt", "N m s"),
+    }
+    lines = [f"  {labels[k][0]:<16} {metrics[k]:>12.6g} {labels[k][1]}" for k in METRIC_KEYS]
+    return "\n".join(lines)
+
+
+def make_controller(name: str, scenario, seed: int | None = None):
+    """The controller named on the command line (``none`` gives zero control)."""
+    if name in ("none", "zero"):
+        return None
+    from baselines import make_controller as make_baseline
+    return make_baseline(name, scenario, seed=seed)
+
+
+def cmd_simulate(args) -> int:
+    from .config import load_scenario
+    from .sim import simulate
+
+    scenario = load_scenario(args.scenario, args.set)
+    controller = make_controller(args.controller, scenario, seed=args.seed)
+    progress = None
+    if args.progress:
+        from tqdm import tqdm
+        bar = tqdm(total=scenario.integration.n_control_steps + 1, unit="step",
+                   file=sys.stderr)
+        progress = lambda k, n: bar.update(1)  # noqa: E731
+    traj = simulate(scenario, controller, progress=progress)
+    if args.out:
+        traj.save(args.out)
+    if args.json:
+        print(json.dumps(traj.metrics))
+    else:
+        print(f"scenario {scenario.name}, controller {args.controller}, "
+              f"t_f = {scenario.integration.tf:g} s, {len(traj.t)} control steps")
+        print(_format_metrics(traj.metrics))
+        if args.out:
+            print(f"time histories written to {args.out}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import BENCH_UNITS, run_benchmarks
+
+    figures = run_benchmarks(args.scenario)
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for key, value in figures.items():
+            print(f"  {key:<24} {value:>12.4g}   {BENCH_UNITS.get(key, '')}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="prox-env", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="simulate one scenario with one controller")
+    sim.add_argument("--scenario", default="paper_tf600",
+                     help="scenario YAML path or packaged name (default paper_tf600)")
+    sim.add_argument("--controller", default="none", choices=CONTROLLER_CHOICES)
+    sim.add_argument("--out", help="write the time histories to this .npz file")
+    sim.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    sim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a scenario field, e.g. --set tf=300 (repeatable)")
+    sim.add_argument("--seed", type=int, default=0, help="seed of the random controller")
+    sim.add_argument("--progress", action="store_true", help="show a progress bar")
+    sim.set_defaults(func=cmd_simulate)
+
+    bench = sub.add_parser("bench", help="print speed figures")
+    bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    bench.add_argument("--scenario", default="paper_tf600")
+    bench.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv=None) -> int:
+    from .config import ConfigError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f"prox-env: invalid configuration: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,47 @@
+"""Flat array layouts shared by the compiled kernels and the Python API.
+
+The integrator works on one flat ``float64`` state vector holding both bodies in
+absolute (ECI) form, and reads every physical parameter from one flat parameter
+vector. Keeping both flat lets the same numba kernels serve the single env, the
+batched vector env and the simulation loop without Python objects in between.
+
+State vector (``STATE_SIZE = 36``), one 18-block per body, leader first::
+
+    [ R (9, row-major, body -> ECI) | b (3, ECI position, m)
+      | Omega (3, body rate, rad/s) | nu (3, body-frame velocity, m/s) ]
+
+The twist of each body is ``xi = [Omega; nu]``: angular part first, as in the
+paper (SPEC §1).
+
+Parameter vector (``PARAM_SIZE``): see the ``P_*`` offsets below.
+"""
+
+from __future__ import annotations
+
+# --- state vector --------------------------------------------------------
+BODY_SIZE = 18
+LEADER = 0  # offset of the leader block
+FOLLOWER = BODY_SIZE  # offset of the follower block
+STATE_SIZE = 2 * BODY_SIZE
+
+# offsets inside one body block
+S_R = 0  # 9 entries, rotation matrix body -> ECI, row-major
+S_B = 9  # 3 entries, ECI position of the centre of mass (m)
+S_OMEGA = 12  # 3 entries, angular velocity in body axes (rad/s)
+S_NU = 15  # 3 entries, translational velocity in body axes (m/s)
+
+# --- parameter vector ----------------------------------------------------
+P_MU = 0  # gravitational parameter (m^3/s^2)
+P_J2 = 1  # J2 coefficient (-)
+P_RE = 2  # Earth equatorial radius (m)
+P_J2_ON = 3  # 1.0: J2 acceleration on, 0.0: off
+P_GG_ON = 4  # 1.0: second-order gravity (gradient moment + J-dependent force), 0.0: point mass
+P_DIST_SCALE = 5  # multiplier of the Eq. 68-69 disturbance on the follower (0 disables it)
+P_DIST_PHASE = 6  # time shift of the disturbance (s): d(t + phase)
+P_LEADER_M = 7  # leader mass (kg)
+P_LEADER_J = 8  # leader inertia, 9 entries row-major (kg m^2)
+P_LEADER_JINV = 17  # its inverse, 9 entries
+P_FOLLOWER_M = 26  # follower TRUE mass (kg)
+P_FOLLOWER_J = 27  # follower TRUE inertia, 9 entries
+P_FOLLOWER_JINV = 36  # its inverse, 9 entries
+PARAM_SIZE = 45

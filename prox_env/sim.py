@@ -1,0 +1,128 @@
+"""Closed-loop simulation of one scenario with one controller.
+
+    traj = simulate(load_scenario("paper_tf600"), controller)
+    traj.metrics        # SPEC §7 indices
+    traj.save("run.npz")
+
+The loop: at each control step k (t_k = k * control_period) the controller reads
+the :class:`~prox_env.relative.ControlSnapshot`, its command is saturated
+(Eq. 44), and the applied wrench is held while RK4 advances the truth model
+``control_period / dt`` steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .actuators import saturate, wrench_limits
+from .config import Scenario
+from .control import Controller, ZeroController, check_wrench
+from .dynamics import propagate
+from .layout import FOLLOWER, LEADER, S_B, S_NU, S_OMEGA, S_R
+from .model import initial_state, pack_params
+from .relative import control_snapshot
+from .scoring import table3_metrics
+
+
+@dataclass
+class Trajectory:
+    """Time histories at every control step, n = t_f / control_period + 1 rows.
+
+    ========================  ===========  ================================================
+    field (npz key)           shape        meaning
+    ========================  ===========  ================================================
+    ``t``                     (n,)         time (s)
+    ``leader_R``              (n, 3, 3)    leader attitude, body -> ECI
+    ``leader_b``              (n, 3)       leader ECI position (m)
+    ``leader_xi``             (n, 6)       leader twist [Omega0; nu0], body axes (rad/s, m/s)
+    ``follower_R/_b/_xi``     as above     the same for the follower
+    ``eta``                   (n, 6)       eta_tilde = [Theta_tilde (rad); beta_tilde (m)] (Eq. 22)
+    ``xi_rel``                (n, 6)       xi_tilde = [omega_tilde; nu_tilde] (Eq. 24)
+    ``u_cmd``                 (n, 6)       commanded wrench [tau; phi] (N m, N)
+    ``u_applied``             (n, 6)       saturated wrench actually applied (Eq. 44)
+    ========================  ===========  ================================================
+
+    Row k of ``u_cmd``/``u_applied`` is held over [t_k, t_{k+1}); the last row is
+    what the controller commands at t_f and is not applied. ``diagnostics`` holds
+    each controller diagnostic (e.g. adaptive estimates) as an (n,) array.
+    """
+
+    t: np.ndarray
+    leader_R: np.ndarray
+    leader_b: np.ndarray
+    leader_xi: np.ndarray
+    follower_R: np.ndarray
+    follower_b: np.ndarray
+    follower_xi: np.ndarray
+    eta: np.ndarray
+    xi_rel: np.ndarray
+    u_cmd: np.ndarray
+    u_applied: np.ndarray
+    metrics: dict
+    scenario_name: str = ""
+    controller_name: str = ""
+    diagnostics: dict = field(default_factory=dict)
+
+    ARRAY_KEYS = ("t", "leader_R", "leader_b", "leader_xi", "follower_R", "follower_b",
+                  "follower_xi", "eta", "xi_rel", "u_cmd", "u_applied")
+
+    def save(self, path) -> None:
+        """Write every array (and the diagnostics, under their own names) to ``.npz``."""
+        arrays = {k: getattr(self, k) for k in self.ARRAY_KEYS}
+        for k, v in self.diagnostics.items():
+            arrays[f"diag_{k}"] = v
+        np.savez_compressed(path, **arrays)
+
+
+def _record_body(x, off):
+    return (x[off + S_R:off + S_R + 9].reshape(3, 3), x[off + S_B:off + S_B + 3],
+            x[off + S_OMEGA:off + S_NU + 3])
+
+
+def simulate(scenario: Scenario, controller: Controller | None = None, *,
+             progress=None) -> Trajectory:
+    """Run ``scenario`` from t = 0 to t_f under ``controller`` (default: zero control).
+
+    ``progress``, if given, is called as ``progress(k, n)`` after each control step.
+    """
+    controller = ZeroController() if controller is None else controller
+    integ = scenario.integration
+    n_ctrl, n_sub = integ.n_control_steps, integ.steps_per_control
+    period = integ.control_period
+    x = initial_state(scenario)
+    p = pack_params(scenario)
+    p_f = np.asarray(scenario.target.position, dtype=float)
+    limits = wrench_limits(scenario.actuators.torque_max, scenario.actuators.force_max)
+    name = getattr(controller, "name", type(controller).__name__)
+
+    n = n_ctrl + 1
+    rec = {k: np.empty(s) for k, s in (
+        ("leader_R", (n, 3, 3)), ("leader_b", (n, 3)), ("leader_xi", (n, 6)),
+        ("follower_R", (n, 3, 3)), ("follower_b", (n, 3)), ("follower_xi", (n, 6)),
+        ("eta", (n, 6)), ("xi_rel", (n, 6)), ("u_cmd", (n, 6)), ("u_applied", (n, 6)))}
+    diagnostics: dict[str, np.ndarray] = {}
+    times = np.arange(n) * period
+    controller.reset()
+    for k in range(n):
+        t = times[k]
+        snap = control_snapshot(x, t, p, p_f)
+        u_cmd = check_wrench(controller(snap), name)
+        u_app = saturate(u_cmd, limits)
+        for prefix, off in (("leader", LEADER), ("follower", FOLLOWER)):
+            R, b, xi = _record_body(x, off)
+            rec[f"{prefix}_R"][k], rec[f"{prefix}_b"][k], rec[f"{prefix}_xi"][k] = R, b, xi
+        rec["eta"][k], rec["xi_rel"][k] = snap.eta_tilde, snap.xi_rel
+        rec["u_cmd"][k], rec["u_applied"][k] = u_cmd, u_app
+        if hasattr(controller, "diagnostics"):
+            for key, value in controller.diagnostics().items():
+                diagnostics.setdefault(key, np.full(n, np.nan))[k] = value
+        if k < n_ctrl:
+            propagate(x, t, integ.dt, n_sub, u_app, p)
+        if progress is not None:
+            progress(k + 1, n)
+    metrics = table3_metrics(rec["eta"][-1], rec["xi_rel"][-1], rec["u_applied"][:-1],
+                             scenario.follower.mass_true, period)
+    return Trajectory(t=times, metrics=metrics, scenario_name=scenario.name,
+                      controller_name=name, diagnostics=diagnostics, **rec)
