@@ -1,0 +1,179 @@
+"""Truth model against first principles: potentials, conservation laws, the
+numpy reference and SO(3) preservation."""
+
+import numpy as np
+import pytest
+
+from prox_env import dynamics, reference
+from prox_env.config import load_scenario
+from prox_env.layout import (FOLLOWER, LEADER, P_DIST_SCALE, P_FOLLOWER_J, P_FOLLOWER_JINV,
+                             P_J2_ON, P_MU, S_B, S_NU, S_OMEGA, S_R)
+from prox_env.model import initial_state, pack_params
+
+RNG = np.random.default_rng(20170229)
+
+
+def random_spd_inertia(rng):
+    """A physically valid inertia (triangle inequality) with off-diagonal terms."""
+    principal = rng.uniform(2.0, 3.0, 3)
+    A = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    return A @ np.diag(principal) @ A.T
+
+
+def maccullagh_potential(p, J, m, mu):
+    """U = -mu m / r - mu (r^2 tr J - 3 p^T J p) / (2 r^5)."""
+    r = np.linalg.norm(p)
+    return -mu * m / r - mu * (r**2 * np.trace(J) - 3 * p @ J @ p) / (2 * r**5)
+
+
+def so3_exp(w):
+    th = np.linalg.norm(w)
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]) / th
+    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
+
+
+@pytest.mark.parametrize("case", range(5))
+def test_gravity_force_and_moment_are_the_maccullagh_gradient(case):
+    # dimensionless scale (mu = 1, r ~ 1) so that the second-order terms are
+    # resolvable by finite differences of the full potential; the formulas are scale-free
+    rng = np.random.default_rng(case)
+    p = rng.normal(size=3)
+    p *= rng.uniform(1.0, 3.0) / np.linalg.norm(p)
+    J = random_spd_inertia(rng) * 0.05
+    m, mu, h = 1.7, 1.0, 1e-5
+    wrench = np.array(dynamics.gravity_wrench(p[0], p[1], p[2], J.ravel(), m, mu, True))
+    force_fd = np.empty(3)
+    moment_fd = np.empty(3)
+    for i in range(3):
+        e = np.eye(3)[i]
+        force_fd[i] = -(maccullagh_potential(p + h * e, J, m, mu)
+                        - maccullagh_potential(p - h * e, J, m, mu)) / (2 * h)
+        # rotating the body by delta about body axis e maps p -> exp(-delta e^) p;
+        # the moment is minus the derivative of U along that rotation
+        moment_fd[i] = -(maccullagh_potential(so3_exp(-h * e) @ p, J, m, mu)
+                         - maccullagh_potential(so3_exp(h * e) @ p, J, m, mu)) / (2 * h)
+    np.testing.assert_allclose(wrench[3:], force_fd, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(wrench[:3], moment_fd, rtol=1e-7, atol=1e-10)
+
+
+def test_gravity_without_gradient_is_point_mass():
+    p = np.array([7e6, -1e6, 2e6])
+    J = np.diag([4.0, 5.0, 6.0]).ravel()
+    w = dynamics.gravity_wrench(p[0], p[1], p[2], J, 50.0, 3.986e14, False)
+    np.testing.assert_allclose(w[3:], -50.0 * 3.986e14 * p / np.linalg.norm(p)**3, rtol=1e-14)
+    assert w[:3] == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("case", range(5))
+def test_j2_acceleration_is_the_gradient_of_the_j2_potential(case):
+    rng = np.random.default_rng(100 + case)
+    mu, j2, re = 3.9860044e14, 1.08263e-3, 6378e3
+    b = rng.normal(size=3)
+    b *= rng.uniform(7e6, 4e7) / np.linalg.norm(b)
+
+    def potential(q):  # J2 term of the geopotential, V = -mu J2 R^2 (3 z^2/r^2 - 1) / (2 r^3)
+        r = np.linalg.norm(q)
+        return -mu * j2 * re**2 / (2 * r**3) * (3 * q[2] ** 2 / r**2 - 1)
+
+    h = 1.0
+    grad = np.array([(potential(b + h * e) - potential(b - h * e)) / (2 * h) for e in np.eye(3)])
+    np.testing.assert_allclose(dynamics.j2_acceleration(*b, mu, j2, re), grad, rtol=1e-7)
+
+
+def free_body_state(rng, omega_norm):
+    x = np.zeros(36)
+    for off in (LEADER, FOLLOWER):
+        x[off + S_R:off + S_R + 9] = np.linalg.qr(rng.normal(size=(3, 3)))[0].ravel()
+        if np.linalg.det(x[off + S_R:off + S_R + 9].reshape(3, 3)) < 0:
+            x[off + S_R:off + S_R + 9] *= -1
+        x[off + S_B:off + S_B + 3] = [7e6, 0.0, 0.0]
+        w = rng.normal(size=3)
+        x[off + S_OMEGA:off + S_OMEGA + 3] = omega_norm * w / np.linalg.norm(w)
+        x[off + S_NU:off + S_NU + 3] = [0.0, 1.0, 0.0]
+    return x
+
+
+def test_torque_free_rigid_body_conserves_energy_and_angular_momentum():
+    scenario = load_scenario("paper_tf600")
+    p = pack_params(scenario)
+    p[P_MU] = 0.0  # no gravity, no J2
+    p[P_DIST_SCALE] = 0.0
+    J = np.array([[3.0, 0.2, -0.1], [0.2, 4.5, 0.3], [-0.1, 0.3, 6.0]])  # asymmetric
+    p[P_FOLLOWER_J:P_FOLLOWER_J + 9] = J.ravel()
+    p[P_FOLLOWER_JINV:P_FOLLOWER_JINV + 9] = np.linalg.inv(J).ravel()
+    x = free_body_state(np.random.default_rng(7), 0.05)
+
+    def invariants(state):
+        R = state[FOLLOWER + S_R:FOLLOWER + S_R + 9].reshape(3, 3)
+        w = state[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]
+        return 0.5 * w @ J @ w, R @ J @ w
+
+    E0, H0 = invariants(x)
+    dynamics.propagate(x, 0.0, 0.1, 6000, np.zeros(6), p)  # 600 s
+    E1, H1 = invariants(x)
+    assert abs(E1 - E0) / E0 < 1e-10
+    assert np.linalg.norm(H1 - H0) / np.linalg.norm(H0) < 1e-10
+    # it really tumbled: the body rate direction moved
+    assert np.linalg.norm(x[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]
+                          - free_body_state(np.random.default_rng(7), 0.05)[
+                              FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]) > 1e-3
+
+
+def test_fast_path_matches_numpy_reference_over_600s():
+    scenario = load_scenario("paper_tf600")
+    p = pack_params(scenario)
+    x_fast = initial_state(scenario)
+    x_ref = x_fast.copy()
+    u = np.array([0.004, -0.003, 0.002, 1.5, -2.0, 0.7])
+    n, h = scenario.integration.n_steps, scenario.integration.dt
+    assert n * h == pytest.approx(600.0)
+    dynamics.propagate(x_fast, 0.0, h, n, u, p)
+    x_ref = reference.propagate_ref(x_ref, 0.0, h, n, u, p)
+    scale = np.maximum(np.abs(x_ref), 1e-3)
+    assert np.max(np.abs(x_fast - x_ref) / scale) < 1e-9
+    # and the relative motion, which is what the controllers see, agrees too
+    rel_fast = x_fast[FOLLOWER + S_B:FOLLOWER + S_B + 3] - x_fast[S_B:S_B + 3]
+    rel_ref = x_ref[FOLLOWER + S_B:FOLLOWER + S_B + 3] - x_ref[S_B:S_B + 3]
+    assert np.linalg.norm(rel_fast - rel_ref) < 1e-9 * np.linalg.norm(rel_ref)
+
+
+def test_fast_state_derivative_matches_reference_pointwise():
+    scenario = load_scenario("paper_tf600")
+    p = pack_params(scenario)
+    x = initial_state(scenario)
+    u = np.array([0.004, -0.003, 0.002, 1.5, -2.0, 0.7])
+    dx = np.empty(36)
+    for t in (0.0, 37.3, 412.9):
+        dynamics.state_derivative(x, t, u, p, dx)
+        np.testing.assert_allclose(dx, reference.state_derivative_ref(x, t, u, p),
+                                   rtol=1e-12, atol=1e-18)
+
+
+def test_rotation_stays_in_so3_over_1800s():
+    scenario = load_scenario("paper_tf1800")
+    p = pack_params(scenario)
+    x = initial_state(scenario)
+    # a steady 1e-3 N m torque spins the follower up to ~0.3 rad/s by t = 1800 s
+    dynamics.propagate(x, 0.0, 0.1, 18000, np.array([1e-3, -1e-3, 1e-3, 0, 0, 0]), p)
+    assert np.linalg.norm(x[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]) > 0.2
+    for off in (LEADER, FOLLOWER):
+        R = x[off + S_R:off + S_R + 9].reshape(3, 3)
+        assert np.linalg.norm(R.T @ R - np.eye(3)) < 1e-12
+        assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_batch_propagation_equals_single():
+    scenario = load_scenario("paper_tf600")
+    p = pack_params(scenario)
+    x = initial_state(scenario)
+    rng = np.random.default_rng(3)
+    us = rng.uniform(-1, 1, (4, 6)) * np.array([0.01] * 3 + [5.0] * 3)
+    xs = np.tile(x, (4, 1))
+    ps = np.tile(p, (4, 1))
+    ps[2, P_J2_ON] = 0.0
+    t0 = np.array([0.0, 10.0, 20.0, 30.0])
+    dynamics.propagate_batch(xs, t0, 0.1, 10, us, ps)
+    for i in range(4):
+        xi = x.copy()
+        dynamics.propagate(xi, t0[i], 0.1, 10, us[i], ps[i])
+        np.testing.assert_array_equal(xs[i], xi)
