@@ -104,6 +104,25 @@ def disturbance(t):
 
 
 @njit(cache=True)
+def gravity_inputs(R, bx, by, bz, J, m, mu, j2, r_earth, gg_on, j2_on):
+    """Known gravity inputs u_g = [M_g; F_g + m R^T a_J2(b)] in body axes (Eq. 19).
+
+    ``R``: attitude as 9 row-major entries, ``(bx, by, bz)``: ECI position (m),
+    ``J``: inertia, 9 row-major entries. Returns a tuple of 6 (N m, N).
+    """
+    px = R[0] * bx + R[3] * by + R[6] * bz  # p = R^T b
+    py = R[1] * bx + R[4] * by + R[7] * bz
+    pz = R[2] * bx + R[5] * by + R[8] * bz
+    mx, my, mz, fx, fy, fz = gravity_wrench(px, py, pz, J, m, mu, gg_on)
+    if j2_on:
+        ax, ay, az = j2_acceleration(bx, by, bz, mu, j2, r_earth)
+        fx += m * (R[0] * ax + R[3] * ay + R[6] * az)
+        fy += m * (R[1] * ax + R[4] * ay + R[7] * az)
+        fz += m * (R[2] * ax + R[5] * ay + R[8] * az)
+    return mx, my, mz, fx, fy, fz
+
+
+@njit(cache=True)
 def body_derivative(x, off, p, m_idx, j_idx, jinv_idx, tx, ty, tz, fx, fy, fz, dx):
     """Write d/dt of one body block ``x[off:off+18]`` into ``dx[off:off+18]``.
 
@@ -121,20 +140,12 @@ def body_derivative(x, off, p, m_idx, j_idx, jinv_idx, tx, ty, tz, fx, fy, fz, d
         dx[off + S_R + 3 * i + 1] = r2 * wx - r0 * wz
         dx[off + S_R + 3 * i + 2] = r0 * wy - r1 * wx
         dx[off + S_B + i] = r0 * vx + r1 * vy + r2 * vz
-    # position in body axes, p = R^T b
-    px = R[0] * bx + R[3] * by + R[6] * bz
-    py = R[1] * bx + R[4] * by + R[7] * bz
-    pz = R[2] * bx + R[5] * by + R[8] * bz
     m = p[m_idx]
     J = p[j_idx:j_idx + 9]
     Jinv = p[jinv_idx:jinv_idx + 9]
-    mu = p[P_MU]
-    mgx, mgy, mgz, fgx, fgy, fgz = gravity_wrench(px, py, pz, J, m, mu, p[P_GG_ON] != 0.0)
-    if p[P_J2_ON] != 0.0:  # m R^T a_J2(b)
-        ax, ay, az = j2_acceleration(bx, by, bz, mu, p[P_J2], p[P_RE])
-        fgx += m * (R[0] * ax + R[3] * ay + R[6] * az)
-        fgy += m * (R[1] * ax + R[4] * ay + R[7] * az)
-        fgz += m * (R[2] * ax + R[5] * ay + R[8] * az)
+    mgx, mgy, mgz, fgx, fgy, fgz = gravity_inputs(R, bx, by, bz, J, m, p[P_MU], p[P_J2],
+                                                  p[P_RE], p[P_GG_ON] != 0.0,
+                                                  p[P_J2_ON] != 0.0)
     # J dOmega/dt = (J Omega) x Omega + M_g + tau
     hx = J[0] * wx + J[1] * wy + J[2] * wz
     hy = J[3] * wx + J[4] * wy + J[5] * wz

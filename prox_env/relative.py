@@ -40,7 +40,7 @@ def relative_pose(x):
     """Q = R0^T R and X = R0^T (b - b0) (Eq. 21)."""
     R0, b0, _ = body_pose(x, LEADER)
     R, b, _ = body_pose(x, FOLLOWER)
-    return R0.T @ R, R0.T @ (b - b0)
+    return lie.mat_mul(R0.T, R), lie.mat_vec(R0.T, b - b0)
 
 
 @njit(cache=True)
@@ -49,8 +49,8 @@ def relative_twist(Q, X, xi, xi0):
     nu_tilde = nu - Q^T (nu0 + Omega0 x X)  (Eq. 24)."""
     w0 = xi0[:3]
     out = np.empty(6)
-    out[:3] = xi[:3] - Q.T @ w0
-    out[3:] = xi[3:] - Q.T @ (xi0[3:] + np.cross(w0, X))
+    out[:3] = xi[:3] - lie.mat_vec(Q.T, w0)
+    out[3:] = xi[3:] - lie.mat_vec(Q.T, xi0[3:] + np.cross(w0, X))
     return out
 
 
@@ -73,7 +73,7 @@ def relative_state(x, p_f):
 def inverse_relative_adjoint(Q, X):
     """Ad_{h^-1} for h = [[Q, X], [0, 1]]."""
     Qt = Q.T
-    return lie.Ad(lie.se3(Qt, -(Qt @ X)))
+    return lie.Ad(lie.se3(Qt, -lie.mat_vec(Qt, X)))
 
 
 @njit(cache=True)
@@ -84,7 +84,8 @@ def relative_acceleration(x, t, u, p):
     xi = x[FOLLOWER + S_OMEGA:FOLLOWER + S_NU + 3].copy()
     xi0_dot, xi_dot = follower_acceleration(x, t, u, p)
     Ad_inv = inverse_relative_adjoint(Q, X)
-    return xi_dot + lie.ad(xi) @ (Ad_inv @ xi0) - Ad_inv @ xi0_dot
+    return (xi_dot + lie.mat_vec(lie.ad(xi), lie.mat_vec(Ad_inv, xi0))
+            - lie.mat_vec(Ad_inv, xi0_dot))
 
 
 class ControlSnapshot(NamedTuple):

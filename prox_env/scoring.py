@@ -38,16 +38,16 @@ def tracking_errors(eta_tilde, xi_rel):
     The position error is the translation of exp(eta_tilde), S(Theta) beta = X - p_f.
     """
     theta = eta_tilde[:3]
-    pos = lie.left_jacobian_so3(theta) @ eta_tilde[3:]
-    return (math.degrees(math.sqrt(theta @ theta)), math.sqrt(pos @ pos),
-            math.sqrt(xi_rel[3:] @ xi_rel[3:]), math.sqrt(xi_rel[:3] @ xi_rel[:3]))
+    pos = lie.mat_vec(lie.left_jacobian_so3(theta), eta_tilde[3:])
+    return (math.degrees(lie.norm(theta)), lie.norm(pos), lie.norm(xi_rel[3:]),
+            lie.norm(xi_rel[:3]))
 
 
 @njit(cache=True)
 def effort_increment(u_applied, mass, duration):
     """(delta-v m/s, torque impulse N m s) of wrench ``u_applied`` held for ``duration`` s."""
     tau, phi = u_applied[:3], u_applied[3:]
-    return (math.sqrt(phi @ phi) / mass * duration, math.sqrt(tau @ tau) * duration)
+    return lie.norm(phi) / mass * duration, lie.norm(tau) * duration
 
 
 def table3_metrics(eta_final, xi_rel_final, u_applied, mass, control_period) -> dict:

@@ -1,0 +1,96 @@
+"""Terminal sliding mode control, TSMC (Eq. 37) with the sat(s, eps) boundary layer.
+
+Model-based: it cancels the nominal rigid-body, gravity and leader-motion terms
+of the relative dynamics (Eq. 28) and adds a switching term K_H sat(s, eps):
+
+    u_c = -( u_g + ad*_xi I xi + I (ad_xi Ad_{h^-1} xi0 - Ad_{h^-1} xi0_dot
+             + K G(eta) xi_rel) + K_H sat(s, eps) )                      (Eq. 37)
+
+with the NOMINAL inertia and mass in I (the plant's true ones are unknown to
+it, SPEC §3 [D3]) and the leader's twist and acceleration from the snapshot.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from numba import njit
+
+from prox_env import lie
+from prox_env.config import Constants, Scenario, TSMCGains
+from prox_env.dynamics import gravity_inputs
+from prox_env.relative import ControlSnapshot, inverse_relative_adjoint
+
+from .sliding import sliding_variable, terminal_gain
+
+
+@njit(cache=True)
+def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, gg_on, j2_on,
+             gamma, r, k_h, epsilon, delta):
+    """Eq. 37. ``J`` (3,3) and ``m`` are the nominal model. Returns (u_c, s)."""
+    s = sliding_variable(eta, xi_rel, gamma, r)
+    u_g = np.array(gravity_inputs(R.ravel(), b[0], b[1], b[2], J.ravel(), m, mu, j2, r_earth,
+                                  gg_on, j2_on))
+    omega, nu = xi[:3], xi[3:]
+    rigid = np.empty(6)  # ad*_xi I xi, evaluated as [(J Omega) x Omega; m nu x Omega]
+    rigid[:3] = np.cross(lie.mat_vec(J, omega), omega)
+    rigid[3:] = m * np.cross(nu, omega)
+    Ad_inv = inverse_relative_adjoint(Q, X)
+    accel = (lie.mat_vec(lie.ad(xi), lie.mat_vec(Ad_inv, xi0)) - lie.mat_vec(Ad_inv, xi0_dot)
+             + terminal_gain(eta, gamma, r, delta) * lie.mat_vec(lie.G(eta), xi_rel))
+    inertia_accel = np.empty(6)  # I (...), I = diag(J, m I3)
+    inertia_accel[:3] = lie.mat_vec(J, accel[:3])
+    inertia_accel[3:] = m * accel[3:]
+    return -(u_g + rigid + inertia_accel + k_h * lie.sat(s, epsilon)), s
+
+
+class TSMC:
+    """Terminal sliding mode controller (Eq. 37), reading the nominal model.
+
+    ``TSMC(gains, inertia=..., mass=..., ...)``; the gains default to the paper's
+    (:class:`prox_env.config.TSMCGains`), and any gain may be given as a keyword,
+    e.g. ``TSMC(epsilon=0.5)``. :meth:`from_scenario` takes everything from a
+    scenario: gains (with the [D11] Gamma schedule applied), the follower's
+    NOMINAL inertia and mass, and the gravity model.
+    """
+
+    name = "tsmc"
+
+    def __init__(self, gains: TSMCGains | None = None, *, inertia, mass: float,
+                 constants: Constants = Constants(), j2: bool = True,
+                 gravity_gradient: bool = True, **gain_overrides):
+        self.gains = dataclasses.replace(gains or TSMCGains(), **gain_overrides)
+        self.inertia = np.asarray(inertia, dtype=float)
+        self.mass = float(mass)
+        self.constants = constants
+        self.j2, self.gravity_gradient = bool(j2), bool(gravity_gradient)
+        g = self.gains
+        self._gamma = np.asarray(g.gamma, dtype=float)
+        self._k_h = np.asarray(g.k_h, dtype=float)
+        self._s = np.zeros(6)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, **gain_overrides) -> "TSMC":
+        gains = dataclasses.replace(scenario.controllers.tsmc,
+                                    gamma=tuple(scenario.scaled_gamma("tsmc")))
+        f = scenario.follower
+        return cls(gains, inertia=f.inertia_nominal, mass=f.mass_nominal,
+                   constants=scenario.constants, j2=scenario.perturbations.j2,
+                   gravity_gradient=scenario.perturbations.gravity_gradient, **gain_overrides)
+
+    def reset(self) -> None:
+        self._s = np.zeros(6)
+
+    def __call__(self, snap: ControlSnapshot) -> np.ndarray:
+        g, c = self.gains, self.constants
+        u, self._s = tsmc_law(snap.eta_tilde, snap.xi_rel, snap.Q, snap.X, snap.R, snap.b,
+                              snap.xi, snap.xi0, snap.xi0_dot, self.inertia, self.mass,
+                              c.mu, c.j2, c.r_earth, self.gravity_gradient, self.j2,
+                              self._gamma, g.r, self._k_h, g.epsilon, g.delta)
+        return u
+
+    def diagnostics(self) -> dict:
+        """Norms of the rotational and translational sliding variables."""
+        return {"s_tau_norm": float(np.linalg.norm(self._s[:3])),
+                "s_phi_norm": float(np.linalg.norm(self._s[3:]))}
