@@ -55,6 +55,8 @@ BENCH_UNITS = {
     "rk4_step_us_fast": "µs per RK4 step, compiled fast path",
     "rk4_speedup": "ratio numpy / fast",
     "paper_run_s": "s wall time, 600 s paper run, zero control (6000 control steps)",
+    "avftc_paper_run_s": "s wall time, 600 s paper run with AVFTC",
+    "tsmc_paper_run_s": "s wall time, 600 s paper run with TSMC",
 }
 
 
@@ -64,4 +66,8 @@ def run_benchmarks(scenario_name: str = "paper_tf600") -> dict:
     figures = {}
     figures.update(bench_integrator(scenario))
     figures.update(bench_paper_run(scenario))
+    from baselines import make_controller
+    for name in ("avftc", "tsmc"):
+        figures.update(bench_paper_run(scenario, lambda n=name: make_controller(n, scenario),
+                                       key=f"{name}_paper_run_s"))
     return figures
