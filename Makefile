@@ -19,7 +19,7 @@ $(VENV)/.installed: pyproject.toml
 venv: $(VENV)/.installed
 
 run: venv
-	$(VENV)/bin/prox-env simulate --scenario configs/paper_tf600.yaml --controller none --out run.npz
+	$(VENV)/bin/prox-env reproduce --out results
 
 test: venv
 	$(VENV)/bin/python -m pytest -q

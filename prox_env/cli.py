@@ -2,6 +2,10 @@
 
     prox-env simulate --scenario configs/paper_tf600.yaml --controller none --out run.npz [--json]
     prox-env bench [--json]
+    prox-env reproduce [--out results] [--no-progress] [--no-figures]
+    prox-env train --algo ppo|sac [--config ...] [--timesteps N] [--seed S] [--n-envs K] [--out DIR]
+    prox-env evaluate --policy zero|random|tsmc|avftc|ppo[:PATH]|sac[:PATH] [...] [--episodes N]
+    prox-env compare
 """
 
 from __future__ import annotations
@@ -70,6 +74,31 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    """Tables 3-4 and Figs. 2-6 of the paper (baselines.reproduce); exit 1 if a run diverged."""
+    from baselines.reproduce import format_tables, reproduce
+
+    results = reproduce(args.out, progress=not args.no_progress, figures=not args.no_figures)
+    print(format_tables(results, "text"))
+    print()
+    for rec in results["runs"]:
+        bl = rec["boundary_layer"]
+        entry = "never" if bl["first_entry_s"] is None else f"{bl['first_entry_s']:g} s"
+        status = rec["status"] if rec["error"] is None else f"{rec['status']}: {rec['error']}"
+        print(f"  {rec['run']:<13} {status:<4}  simulate {rec['wall_time_s']:6.2f} s   "
+              f"boundary layer (||s_tau||, ||s_phi|| <= {bl['epsilon']:g}) entered at {entry}")
+    acc = results["acceptance"]
+    print(f"acceptance (AVFTC beats TSMC on tracking at 600 s, AVFTC within x"
+          f"{acc['factor']:g} of Table 3): {'passed' if acc['passed'] else 'FAILED'}")
+    files = results["files"]
+    print("wrote " + ", ".join([files["json"], files["csv"], files["tables_md"]]
+                               + files["figures"]))
+    w = results["wall_time_s"]
+    print(f"wall time {w['total']:.1f} s (simulate {w['simulate']:.1f} s, "
+          f"figures {w['figures']:.1f} s)")
+    return 0 if all(rec["status"] == "ok" for rec in results["runs"]) else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="prox-env", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -90,6 +119,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     bench.add_argument("--scenario", default="paper_tf600")
     bench.set_defaults(func=cmd_bench)
+
+    rep = sub.add_parser("reproduce",
+                         help="reproduce the paper's Tables 3-4 and Figs. 2-6")
+    rep.add_argument("--out", default="results",
+                     help="output folder for results.json/.csv, tables.md and the PNGs "
+                          "(default results)")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.set_defaults(func=cmd_reproduce)
+
+    from agents.cli import add_subcommands  # train / evaluate / compare (SB3 imported lazily)
+    add_subcommands(sub)
     return parser
 
 
