@@ -1,0 +1,148 @@
+"""Evaluate any set of policies on the same env, reward and metrics.
+
+    prox-env evaluate --policy avftc --policy ppo [--episodes N] [--seed S] [--env ID]
+    prox-env compare                       # the whole leaderboard
+
+Every policy runs through ``env.step``; the return is the env's reward and the
+indices are ``info["metrics"]`` at episode end (both from :mod:`prox_env.scoring`).
+On the fixed paper env the indices are exact values of the single episode; on
+randomised episodes they are summarised by the median and the 90th percentile.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import prox_env  # noqa: F401
+from prox_env.scoring import METRIC_KEYS
+
+from .policies import make_policy
+
+PAPER_ENV = "prox_env/ProxOpsPaper-v0"
+RANDOM_ENV = "prox_env/ProxOps-v0"
+LEADERBOARD = ("zero", "random", "tsmc", "avftc", "ppo", "sac")
+HISTORY_KEYS = ("pos_err_m", "att_err_deg")
+
+
+@dataclass
+class EpisodeResult:
+    episode_return: float
+    success: bool
+    status: str
+    metrics: dict
+    history: dict = field(default_factory=dict)  # per-step arrays when recorded
+
+
+def run_episode(env, policy, seed: int, record: bool = False) -> EpisodeResult:
+    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``."""
+    obs, info = env.reset(seed=seed)
+    total, start = 0.0, True
+    hist = {k: [] for k in ("t", *HISTORY_KEYS, "torque_norm", "force_norm")} if record else {}
+    while True:
+        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        start = False
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        if record:
+            hist["t"].append(info["t"])
+            for k in HISTORY_KEYS:
+                hist[k].append(info[k])
+            u = np.asarray(info["u_applied"])
+            hist["torque_norm"].append(float(np.linalg.norm(u[:3])))
+            hist["force_norm"].append(float(np.linalg.norm(u[3:])))
+        if terminated or truncated:
+            break
+    history = {k: np.asarray(v) for k, v in hist.items()}
+    return EpisodeResult(total, bool(info["is_success"]), info["status"], dict(info["metrics"]),
+                         history)
+
+
+def summarise(results: list[EpisodeResult]) -> dict:
+    """Per-policy summary: returns, success rate, and the indices (median / p90)."""
+    returns = np.array([r.episode_return for r in results])
+    out = {"episodes": len(results), "return_mean": float(returns.mean()),
+           "return_std": float(returns.std()),
+           "success_rate": float(np.mean([r.success for r in results])),
+           "statuses": {s: sum(r.status == s for r in results)
+                        for s in sorted({r.status for r in results})}}
+    table = np.array([[r.metrics[k] for k in METRIC_KEYS] for r in results])
+    for i, key in enumerate(METRIC_KEYS):
+        out[key] = float(np.median(table[:, i]))
+    out["p90"] = {k: float(np.percentile(table[:, i], 90)) for i, k in enumerate(METRIC_KEYS)}
+    return out
+
+
+def evaluate(specs, *, env_id: str = PAPER_ENV, episodes: int = 1, seed: int = 0,
+             env_kwargs: dict | None = None, record: bool = False):
+    """{policy spec: summary}, and the raw episode results, for ``specs`` on ``env_id``.
+
+    Episode i of every policy starts from ``reset(seed=seed + i)``: all policies
+    face the same initial conditions.
+    """
+    summaries, raw = {}, {}
+    for spec in specs:
+        env = gym.make(env_id, **(env_kwargs or {}))
+        policy = make_policy(spec, env, seed=seed)
+        results = [run_episode(env, policy, seed + i, record=record) for i in range(episodes)]
+        env.close()
+        summaries[spec], raw[spec] = summarise(results), results
+    return summaries, raw
+
+
+def markdown_table(summaries: dict, title: str = "") -> str:
+    """One row per policy: return, success and the Table 3 indices."""
+    heads = ["policy", "return (mean ± std)", "success", "‖Θ̃‖ deg", "‖a‖ m", "‖t‖ m/s",
+             "‖ω‖ rad/s", "Δv m/s", "∫‖τ‖ N·m·s"]
+    lines = [f"**{title}**", ""] if title else []
+    lines += ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    for name, s in summaries.items():
+        cells = [name, f"{s['return_mean']:.2f} ± {s['return_std']:.2f}",
+                 f"{100 * s['success_rate']:.0f} %"]
+        cells += [f"{s[k]:.4g}" for k in METRIC_KEYS]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_results(out_dir, sections: dict) -> None:
+    """``sections``: {section name: {policy: summary}} -> results.json / results.csv."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(sections, indent=2))
+    with open(out / "results.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["section", "policy", "statistic", *METRIC_KEYS, "return_mean", "return_std",
+                    "success_rate"])
+        for section, summaries in sections.items():
+            for name, s in summaries.items():
+                common = [s["return_mean"], s["return_std"], s["success_rate"]]
+                w.writerow([section, name, "median", *[s[k] for k in METRIC_KEYS], *common])
+                w.writerow([section, name, "p90", *[s["p90"][k] for k in METRIC_KEYS], *common])
+
+
+def compare(out_dir="results/leaderboard", *, episodes: int = 100, seed: int = 0,
+            policies=LEADERBOARD, progress: bool = True) -> dict:
+    """The leaderboard: every policy on the paper case and on ``episodes`` randomised
+    episodes (fixed seeds); tables, results files and plots in ``out_dir``."""
+    from .plots import plot_box, plot_histories
+    sections, raw_paper, raw_random = {}, {}, {}
+    iterator = policies
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(policies, desc="leaderboard", unit="policy")
+    for spec in iterator:
+        paper, rp = evaluate([spec], env_id=PAPER_ENV, episodes=1, seed=seed, record=True)
+        rand, rr = evaluate([spec], env_id=RANDOM_ENV, episodes=episodes, seed=seed)
+        sections.setdefault("paper", {}).update(paper)
+        sections.setdefault("randomised", {}).update(rand)
+        raw_paper.update(rp)
+        raw_random.update(rr)
+    write_results(out_dir, sections)
+    plot_histories(raw_paper, Path(out_dir) / "paper_histories.png")
+    plot_box(raw_random, Path(out_dir) / "randomised_boxplots.png")
+    return sections

@@ -1,0 +1,83 @@
+"""Figures of the agents: training curves, paper-case histories, index box plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from prox_env.scoring import METRIC_KEYS
+
+INDEX_LABELS = {"att_err_deg": "‖Θ̃(t_f)‖ (deg)", "pos_err_m": "‖a(t_f)‖ (m)",
+                "vel_err_mps": "‖t(t_f)‖ (m/s)", "angvel_err_radps": "‖ω(t_f)‖ (rad/s)",
+                "delta_v_mps": "Δv (m/s)", "torque_impulse_Nms": "∫‖τ‖dt (N·m·s)"}
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_training_curve(evaluations_npz, out_png, title: str = "") -> bool:
+    """Mean evaluation return vs timesteps from EvalCallback's evaluations.npz."""
+    path = Path(evaluations_npz)
+    if not path.is_file():
+        return False
+    data = np.load(path)
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=120)
+    ax.plot(data["timesteps"], data["results"].mean(axis=1), marker=".")
+    ax.set_xlabel("timesteps")
+    ax.set_ylabel("evaluation return")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_png)
+    plt.close(fig)
+    return True
+
+
+def plot_histories(raw_paper: dict, out_png) -> None:
+    """‖a‖, ‖Θ̃‖ and control effort on the paper case, every policy overlaid."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), dpi=120, sharex=True)
+    panels = (("pos_err_m", "‖a‖ (m)", True), ("att_err_deg", "‖Θ̃‖ (deg)", True),
+              ("force_norm", "‖φ_c‖ applied (N)", False),
+              ("torque_norm", "‖τ_c‖ applied (N·m)", False))
+    for ax, (key, label, log) in zip(axes.ravel(), panels):
+        for name, results in raw_paper.items():
+            h = results[0].history
+            ax.plot(h["t"], h[key], label=name, lw=1)
+        ax.set_ylabel(label)
+        if log:
+            ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Paper case (ProxOpsPaper-v0)")
+    fig.tight_layout()
+    fig.savefig(out_png)
+    plt.close(fig)
+
+
+def plot_box(raw_random: dict, out_png) -> None:
+    """Box plots of the six indices over the randomised episodes, one box per policy."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), dpi=120)
+    names = list(raw_random)
+    for ax, key in zip(axes.ravel(), METRIC_KEYS):
+        data = [[r.metrics[key] for r in raw_random[n]] for n in names]
+        ax.boxplot(data, tick_labels=names, showfliers=True)
+        ax.set_title(INDEX_LABELS[key], fontsize=10)
+        if key in ("att_err_deg", "pos_err_m", "vel_err_mps", "angvel_err_radps"):
+            ax.set_yscale("log")
+        ax.tick_params(axis="x", labelrotation=30, labelsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    n_ep = len(next(iter(raw_random.values()))) if raw_random else 0
+    fig.suptitle(f"Randomised episodes (ProxOps-v0, {n_ep} fixed seeds)")
+    fig.tight_layout()
+    fig.savefig(out_png)
+    plt.close(fig)

@@ -1,0 +1,35 @@
+# PPO on prox_env (rl-baselines3-zoo style). `prox-env train --algo ppo` reads this file;
+# the resolved copy is saved as config.yaml beside the model.
+algo: ppo
+env_id: prox_env/ProxOps-v0          # randomised episodes around the paper case
+env_kwargs:
+  control_period: 1.0                # s, the action is held for 10 RK4 steps
+n_timesteps: 3000000
+n_envs: 16
+vec_env: native                      # the batched compiled env, one call steps all 16
+normalize:
+  norm_obs: true
+  norm_reward: true
+  clip_obs: 10.0
+policy: MlpPolicy
+policy_kwargs:
+  net_arch: {pi: [256, 256], vf: [256, 256]}
+  activation_fn: tanh
+  log_std_init: -1.0
+hyperparams:
+  learning_rate: 3.0e-4
+  n_steps: 256                       # per env: 4096 transitions per update
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+eval_env_id: prox_env/ProxOpsPaper-v0
+eval_freq: 100000
+eval_episodes: 1
+checkpoint_freq: 500000
+torch_threads: 1
+seed: 0

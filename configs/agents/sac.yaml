@@ -1,0 +1,33 @@
+# SAC on prox_env (rl-baselines3-zoo style). `prox-env train --algo sac` reads this file;
+# the resolved copy is saved as config.yaml beside the model.
+algo: sac
+env_id: prox_env/ProxOps-v0
+env_kwargs:
+  control_period: 1.0
+n_timesteps: 500000
+n_envs: 8
+vec_env: native
+normalize:
+  norm_obs: true
+  norm_reward: false                 # SAC's critic copes with raw (bounded) rewards
+  clip_obs: 10.0
+policy: MlpPolicy
+policy_kwargs:
+  net_arch: [256, 256]
+  activation_fn: relu
+hyperparams:
+  learning_rate: 3.0e-4
+  buffer_size: 1000000
+  learning_starts: 10000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1                      # every vector step (8 transitions) ...
+  gradient_steps: 4                  # ... 4 gradient steps
+  ent_coef: auto
+eval_env_id: prox_env/ProxOpsPaper-v0
+eval_freq: 50000
+eval_episodes: 1
+checkpoint_freq: 100000
+torch_threads: 1
+seed: 0
