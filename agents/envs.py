@@ -33,19 +33,29 @@ def make_training_env(cfg: AgentConfig):
         venv = VecMonitor(venv)
     else:
         vec_cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
-        venv = make_vec_env(cfg.env_id, n_envs=cfg.n_envs, seed=cfg.seed, vec_env_cls=vec_cls,
-                            env_kwargs=cfg.env_kwargs)
+        venv = make_vec_env(importable_id(cfg.env_id), n_envs=cfg.n_envs, seed=cfg.seed,
+                            vec_env_cls=vec_cls, env_kwargs=cfg.env_kwargs)
     return _normalize(venv, cfg, training=True)
 
 
-def make_eval_env(cfg: AgentConfig, train_env=None):
-    """One evaluation env (``cfg.eval_env_id``) with the same normalisation as training
-    but frozen statistics and raw rewards (EvalCallback syncs the statistics)."""
+def importable_id(env_id: str) -> str:
+    """``prox_env:<id>``: makes a fresh worker process import prox_env (and register
+    its ids) before ``gym.make``, as SubprocVecEnv's workers need."""
+    return f"prox_env:{env_id}" if env_id.startswith("prox_env/") else env_id
+
+
+def make_eval_env(cfg: AgentConfig):
+    """One evaluation env (``cfg.eval_env_id``) wrapped like the training env (so that
+    EvalCallback can sync the normalisation statistics), with frozen statistics and raw
+    rewards."""
     from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
     kwargs = {k: v for k, v in cfg.env_kwargs.items() if k in _PAPER_KWARGS}
-    venv = DummyVecEnv([lambda: Monitor(gym.make(cfg.eval_env_id, **kwargs))])
+    if cfg.vec_env == "native":  # VecNormalize(VecMonitor(vector env))
+        venv = VecMonitor(DummyVecEnv([lambda: gym.make(cfg.eval_env_id, **kwargs)]))
+    else:  # VecNormalize(DummyVecEnv/SubprocVecEnv(Monitor(env)))
+        venv = DummyVecEnv([lambda: Monitor(gym.make(cfg.eval_env_id, **kwargs))])
     return _normalize(venv, cfg, training=False)
 
 

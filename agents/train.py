@@ -73,7 +73,7 @@ def train(cfg: AgentConfig, out_dir, *, resume=None, progress_bar: bool = True,
     torch.set_num_threads(cfg.torch_threads)
     _seed_everything(cfg.seed)
     train_env = make_training_env(cfg)
-    eval_env = make_eval_env(cfg, train_env)
+    eval_env = make_eval_env(cfg)
     cls = algo_class(cfg.algo)
     if resume is not None:
         from .policies import load_model

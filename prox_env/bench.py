@@ -50,6 +50,56 @@ def bench_paper_run(scenario: Scenario, controller_factory=None, key="paper_run_
     return {key: _best_time(lambda: simulate(scenario, make()), 2)}
 
 
+def _env_loop_time(env, actions, repeats: int = 3) -> float:
+    """Best wall time of stepping ``env`` through ``actions`` (drawn in advance),
+    resetting whenever an episode ends (a vector env autoresets itself)."""
+    step, reset = env.step, env.reset
+    vector = hasattr(env, "num_envs")
+
+    def run():
+        reset(seed=0)
+        for a in actions:
+            _, _, terminated, truncated, _ = step(a)
+            if not vector and (terminated or truncated):
+                reset()
+
+    run()  # warm-up: JIT caches, first-call checks
+    return _best_time(run, repeats)
+
+
+def bench_env(env_id: str = "prox_env/ProxOps-v0", *, steps: int = 20_000,
+              num_envs: int = 256, vec_steps: int = 200, pendulum_steps: int = 20_000) -> dict:
+    """Env steps per second at the default 1 s control period: the single env through
+    ``gym.make`` (default wrappers), the native vector env at ``num_envs`` (numba
+    threads, and a serial loop for comparison), and Gymnasium's ``Pendulum-v1`` through
+    the same loop, for scale. Actions are drawn in advance."""
+    import gymnasium as gym
+
+    import prox_env  # noqa: F401  (registers the ids)
+
+    rng = np.random.default_rng(0)
+    env = gym.make(env_id)
+    t = _env_loop_time(env, rng.uniform(-1, 1, (steps, 6)).astype(np.float32))
+    env.close()
+    single = steps / t
+
+    vec = {}
+    for key, parallel in (("vec_env_steps_per_s", True), ("vec_env_serial_steps_per_s", False)):
+        venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                            parallel=parallel)
+        acts = rng.uniform(-1, 1, (vec_steps, num_envs, 6)).astype(np.float32)
+        vec[key] = vec_steps * num_envs / _env_loop_time(venv, acts)
+        venv.close()
+
+    pend = gym.make("Pendulum-v1")
+    acts = rng.uniform(-2, 2, (pendulum_steps, 1)).astype(np.float32)
+    pendulum = pendulum_steps / _env_loop_time(pend, acts)
+    pend.close()
+    return {"env_steps_per_s": single, **vec, "pendulum_steps_per_s": pendulum,
+            "vec_env_speedup": vec["vec_env_steps_per_s"] / single,
+            "env_vs_pendulum": single / pendulum}
+
+
 BENCH_UNITS = {
     "rk4_step_us_numpy": "µs per RK4 step, plain-numpy reference",
     "rk4_step_us_fast": "µs per RK4 step, compiled fast path",
@@ -57,6 +107,12 @@ BENCH_UNITS = {
     "paper_run_s": "s wall time, 600 s paper run, zero control (6000 control steps)",
     "avftc_paper_run_s": "s wall time, 600 s paper run with AVFTC",
     "tsmc_paper_run_s": "s wall time, 600 s paper run with TSMC",
+    "env_steps_per_s": "steps/s, single env via gym.make, 1 s control period",
+    "vec_env_steps_per_s": "env-steps/s, native vector env, N = 256 (numba threads)",
+    "vec_env_serial_steps_per_s": "env-steps/s, native vector env, N = 256, serial loop",
+    "pendulum_steps_per_s": "steps/s, Gymnasium Pendulum-v1, same loop (for scale)",
+    "vec_env_speedup": "ratio vector env / single env",
+    "env_vs_pendulum": "ratio single env / Pendulum-v1",
 }
 
 
@@ -70,4 +126,5 @@ def run_benchmarks(scenario_name: str = "paper_tf600") -> dict:
     for name in ("avftc", "tsmc"):
         figures.update(bench_paper_run(scenario, lambda n=name: make_controller(n, scenario),
                                        key=f"{name}_paper_run_s"))
+    figures.update(bench_env())
     return figures

@@ -1,6 +1,8 @@
-"""The one place where tracking errors, control effort and the Table 3 indices
-are computed (SPEC §7). The simulation, the environment, the baselines harness
-and the agents' evaluation all call these functions.
+"""The one place where tracking errors, control effort, the Table 3 indices and the
+per-step reward are computed (SPEC §7). The simulation, the environment, the vector
+environment, the baselines harness and the agents' evaluation all call these
+functions. The reward (:class:`RewardWeights`, :func:`reward_terms`) is documented
+in its section below.
 
 Indices at t_f (keys as printed by ``prox-env simulate --json``):
 
@@ -20,7 +22,10 @@ With the control held over each control period, the integrals are exact sums.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import numbers
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -61,3 +66,187 @@ def table3_metrics(eta_final, xi_rel_final, u_applied, mass, control_period) -> 
         dv += d
         imp += i
     return dict(zip(METRIC_KEYS, (att, pos, vel, rate, dv, imp)))
+
+
+# ======================================================================================
+# Reward: the one per-step reward of the env, the vector env and any evaluation.
+# ======================================================================================
+#
+# Per control step of duration dt (s), with the physical errors e_i at the END of the
+# step (i = position ||a|| m, attitude ||Theta_tilde|| rad, velocity ||nu_tilde|| m/s,
+# angular velocity ||omega_tilde|| rad/s) and the applied wrench u held over it:
+#
+#     c_i = min(1, log1p(e_i / s_i) / log1p(E_i / s_i))            in [0, 1]
+#     c_u = ||u_applied / limits||^2 / 6                            in [0, 1]
+#     r   = -(dt / T) * (sum_i w_i c_i + w_u c_u)  [+ r_terminal]
+#
+# s_i is the error's resolution scale, E_i the error at which its cost saturates, T a
+# time scale. Each term lies in [-w dt / T, 0], so the reward is dense, bounded, and a
+# return is -(1/T) * the time integral of the costs: invariant to the control period.
+# The log cost keeps a gradient from kilometres down to the scale s_i, like the
+# Table 3 indices that span five decades. On a physical termination (collision,
+# out of range, non-finite state) r_terminal = -w_terminal (sum_i w_i + w_u) (t_f - t)/T
+# is charged once: the worst return the remaining time could have produced, so ending
+# an episode early never pays.
+
+#: An episode is a success when, at its end, ||a|| < this (m) ...
+SUCCESS_POS_ERR_M = 0.5
+#: ... and ||Theta_tilde|| < this (deg).
+SUCCESS_ATT_ERR_DEG = 1.0
+
+#: info keys of the reward terms, in the order they are summed into the reward.
+REWARD_TERM_KEYS = ("reward_pos", "reward_att", "reward_vel", "reward_angvel",
+                    "reward_effort", "reward_terminal")
+
+# Offsets in RewardWeights.to_array() (read by the compiled reward).
+RW_W_POS, RW_W_ATT, RW_W_VEL, RW_W_ANGVEL, RW_W_EFFORT, RW_W_TERMINAL = range(6)
+RW_S_POS, RW_S_ATT, RW_S_VEL, RW_S_ANGVEL = range(6, 10)
+RW_E_POS, RW_E_ATT, RW_E_VEL, RW_E_ANGVEL = range(10, 14)
+RW_TIME_SCALE = 14
+RW_SIZE = 15
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights and normalisation of the per-step reward (formula above).
+
+    Every field is a finite float; weights are >= 0, scales > 0, each saturation
+    value above its scale. A bad value raises ``ValueError`` naming the field.
+    """
+
+    #: w_a, weight of the position-error cost.
+    position: float = 1.0
+    #: w_Theta, weight of the attitude-error cost.
+    attitude: float = 1.0
+    #: w_nu, weight of the velocity-error cost.
+    velocity: float = 0.5
+    #: w_omega, weight of the angular-velocity-error cost.
+    angular_velocity: float = 0.5
+    #: w_u, weight of the control-effort cost ||u/limits||^2 / 6.
+    effort: float = 0.1
+    #: Multiplier of the worst-case remaining return charged once on a physical
+    #: termination (0 disables the terminal penalty).
+    terminal: float = 1.0
+    #: s_a (m): position resolution, 1 cm.
+    position_scale_m: float = 1e-2
+    #: s_Theta (rad): attitude resolution, 1 mrad.
+    attitude_scale_rad: float = 1e-3
+    #: s_nu (m/s): velocity resolution, 1 mm/s.
+    velocity_scale_mps: float = 1e-3
+    #: s_omega (rad/s): angular-velocity resolution.
+    angular_velocity_scale_radps: float = 1e-5
+    #: E_a (m): position error at which its cost saturates at 1.
+    position_saturation_m: float = 1e3
+    #: E_Theta (rad): attitude error at which its cost saturates (pi: never before).
+    attitude_saturation_rad: float = math.pi
+    #: E_nu (m/s): velocity error at which its cost saturates.
+    velocity_saturation_mps: float = 10.0
+    #: E_omega (rad/s): angular-velocity error at which its cost saturates.
+    angular_velocity_saturation_radps: float = 0.1
+    #: T (s): time scale; at a control period equal to T each step's reward is in
+    #: [-(sum of weights), 0].
+    time_scale_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                    or not math.isfinite(value):
+                raise ValueError(f"RewardWeights.{f.name} must be a finite number, got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+        for name in ("position", "attitude", "velocity", "angular_velocity", "effort", "terminal"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"RewardWeights.{name} must be >= 0, got {getattr(self, name)!r}")
+        for err in ("position", "attitude", "velocity", "angular_velocity"):
+            unit = {"position": "m", "attitude": "rad", "velocity": "mps",
+                    "angular_velocity": "radps"}[err]
+            scale = getattr(self, f"{err}_scale_{unit}")
+            saturation = getattr(self, f"{err}_saturation_{unit}")
+            if scale <= 0.0:
+                raise ValueError(f"RewardWeights.{err}_scale_{unit} must be > 0, got {scale!r}")
+            if saturation <= scale:
+                raise ValueError(f"RewardWeights.{err}_saturation_{unit} must be > "
+                                 f"{err}_scale_{unit} = {scale!r}, got {saturation!r}")
+        if self.time_scale_s <= 0.0:
+            raise ValueError(f"RewardWeights.time_scale_s must be > 0, got {self.time_scale_s!r}")
+
+    @property
+    def total_weight(self) -> float:
+        """sum_i w_i + w_u: minus the worst per-step reward at dt = T."""
+        return self.position + self.attitude + self.velocity + self.angular_velocity + self.effort
+
+    def to_array(self) -> np.ndarray:
+        """The flat float64 vector (``RW_*`` offsets) the compiled reward reads."""
+        return np.array([
+            self.position, self.attitude, self.velocity, self.angular_velocity, self.effort,
+            self.terminal, self.position_scale_m, self.attitude_scale_rad,
+            self.velocity_scale_mps, self.angular_velocity_scale_radps,
+            self.position_saturation_m, self.attitude_saturation_rad,
+            self.velocity_saturation_mps, self.angular_velocity_saturation_radps,
+            self.time_scale_s])
+
+
+@njit(cache=True)
+def error_cost(e, s, e_sat):
+    """c = min(1, log1p(e / s) / log1p(E / s)) in [0, 1]; a non-finite error costs 1."""
+    if not math.isfinite(e):
+        return 1.0
+    return min(1.0, math.log1p(e / s) / math.log1p(e_sat / s))
+
+
+@njit(cache=True)
+def reward_terms(pos_err_m, att_err_rad, vel_err_mps, angvel_err_radps, u_applied, limits,
+                 duration, rw):
+    """The reward of one control step and its terms (formula above).
+
+    Errors at the end of the step, ``u_applied`` (6,) the wrench held over it (N m, N),
+    ``limits`` (6,) the actuator limits, ``duration`` the step length (s), ``rw`` the
+    :meth:`RewardWeights.to_array` vector. Returns ``(reward, r_pos, r_att, r_vel,
+    r_angvel, r_effort)``, reward = r_pos + r_att + r_vel + r_angvel + r_effort in this
+    order (the terminal term, if any, is added after them: :func:`terminal_penalty`).
+    """
+    k = -duration / rw[RW_TIME_SCALE]
+    r_pos = k * rw[RW_W_POS] * error_cost(pos_err_m, rw[RW_S_POS], rw[RW_E_POS])
+    r_att = k * rw[RW_W_ATT] * error_cost(att_err_rad, rw[RW_S_ATT], rw[RW_E_ATT])
+    r_vel = k * rw[RW_W_VEL] * error_cost(vel_err_mps, rw[RW_S_VEL], rw[RW_E_VEL])
+    r_angvel = k * rw[RW_W_ANGVEL] * error_cost(angvel_err_radps, rw[RW_S_ANGVEL],
+                                                rw[RW_E_ANGVEL])
+    q = 0.0
+    for i in range(6):
+        f = u_applied[i] / limits[i]
+        q += f * f
+    r_effort = k * rw[RW_W_EFFORT] * min(1.0, q / 6.0)
+    return r_pos + r_att + r_vel + r_angvel + r_effort, r_pos, r_att, r_vel, r_angvel, r_effort
+
+
+@njit(cache=True)
+def terminal_penalty(rw, time_remaining):
+    """-w_terminal (sum_i w_i + w_u) (t_f - t) / T: charged once on a physical
+    termination with ``time_remaining`` = t_f - t (s) left."""
+    total = rw[RW_W_POS] + rw[RW_W_ATT] + rw[RW_W_VEL] + rw[RW_W_ANGVEL] + rw[RW_W_EFFORT]
+    return -rw[RW_W_TERMINAL] * total * max(time_remaining, 0.0) / rw[RW_TIME_SCALE]
+
+
+def is_success(pos_err_m, att_err_deg):
+    """Final ||a|| < SUCCESS_POS_ERR_M and ||Theta_tilde|| < SUCCESS_ATT_ERR_DEG: a
+    ``bool`` for scalars, a bool array element-wise for arrays (NaN is no success)."""
+    ok = np.logical_and(np.less(pos_err_m, SUCCESS_POS_ERR_M),
+                        np.less(att_err_deg, SUCCESS_ATT_ERR_DEG))
+    return bool(ok) if ok.ndim == 0 else ok
+
+
+def episode_return(eta, xi_rel, u_applied, limits, control_period,
+                   weights: RewardWeights | None = None) -> float:
+    """The env's return of a recorded run (e.g. :class:`~prox_env.sim.Trajectory`
+    ``eta``, ``xi_rel``, ``u_applied``, n rows at the control steps, n - 1 applied):
+    step k earns the reward of the errors at t_{k+1} and ``u_applied[k]``. No terminal
+    term (a recorded run reaches t_f)."""
+    rw = (weights or RewardWeights()).to_array()
+    limits = np.asarray(limits, dtype=float)
+    eta, xi_rel, u_applied = (np.asarray(a, dtype=float) for a in (eta, xi_rel, u_applied))
+    total = 0.0
+    for k in range(len(u_applied) - 1):
+        att_deg, pos, vel, rate = tracking_errors(eta[k + 1], xi_rel[k + 1])
+        total += reward_terms(pos, math.radians(att_deg), vel, rate, u_applied[k], limits,
+                              float(control_period), rw)[0]
+    return total

@@ -1,0 +1,317 @@
+"""Native batched ``ProxOps`` environments: N episodes stepped in one compiled call.
+
+    envs = gym.make_vec("prox_env/ProxOps-v0", num_envs=256)       # this class
+    envs = gym.make_vec("prox_env/ProxOps-v0", num_envs=8,
+                        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+
+Row i is exactly a :class:`~prox_env.env.ProxOpsEnv` with the same constructor
+arguments: :func:`transition_batch` runs the env's own
+:func:`~prox_env.env.transition` on every row (RK4, relative state, observation,
+reward terms), and resets draw through the same :func:`prox_env.episode.sample_episode`
+with one ``np_random`` per row; ``reset(seed=s)`` seeds row i with s + i, as
+:class:`gymnasium.vector.SyncVectorEnv` does. Observations, rewards, flags and the
+``infos`` (Gymnasium's vector convention: each key an array over rows plus a ``_key``
+mask, nested for ``metrics``; ``final_obs`` / ``final_info`` in SAME_STEP mode) are
+those of a ``SyncVectorEnv`` over N single envs, value for value.
+
+Autoreset modes (``autoreset_mode``): NEXT_STEP (default; a finished row is reset by
+the next ``step``, whose action for it is ignored, with reward 0), SAME_STEP (reset
+within the finishing step; its last observation / info go to ``final_obs`` /
+``final_info``; what Stable-Baselines3 expects, see :mod:`prox_env.sb3`) and
+DISABLED (call ``reset(options={"reset_mask": mask})``).
+
+``parallel`` picks the compiled loop over rows: numba ``prange`` threads (default) or a
+plain serial loop (``parallel=False``, e.g. inside worker processes). Measured on the
+2-core development machine at N = 256: ~6.5-8 µs per env-step with prange on 2 threads,
+~12.5 µs with prange on 1 thread (numba's gufunc lowering of the same row function
+is faster) and ~16 µs with the serial loop; the single env's own kernel is ~16 µs.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numba import njit, prange
+
+from .config import Scenario
+from .env import (INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR, O_POS_ERR, O_REWARD, O_T,
+                  O_U_APPLIED, O_U_CMD, OUT_SIZE, REWARD_COLUMNS, STATUS_COLLISION, STATUS_NAMES,
+                  STATUS_RUNNING, STATUS_TIME_LIMIT, as_action, check_reset_position,
+                  make_setup, make_spaces, start_record, transition)
+from .episode import EpisodeConditions, RandomizationRanges, episode_arrays, sample_episode
+from .layout import PARAM_SIZE, STATE_SIZE
+from .observation import OBS_SIZE
+from .relative import control_snapshot
+from .scoring import RewardWeights, is_success
+
+_STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
+
+
+@njit(cache=True)
+def first_bad_action(actions, active):
+    """Index of the first active row whose action has a non-finite entry, or -1."""
+    for i in range(actions.shape[0]):
+        if active[i]:
+            for j in range(actions.shape[1]):
+                if not np.isfinite(actions[i, j]):
+                    return i
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def transition_batch_parallel(xs, ks, actions, ps, cfg, accs, obs, outs, active, status):
+    """:func:`~prox_env.env.transition` on every active row (prange threads); k += 1.
+
+    numba's default static split (one block of rows per thread) is kept: dynamic
+    chunks (``numba.set_parallel_chunksize(8)``) measured ~25 % slower on an idle
+    2-core machine and no faster with one core busy."""
+    for i in prange(xs.shape[0]):
+        if active[i]:
+            status[i] = transition(xs[i], ks[i], actions[i], ps[i], cfg, accs[i], obs[i],
+                                   outs[i])
+            ks[i] += 1
+
+
+@njit(cache=True)
+def transition_batch_serial(xs, ks, actions, ps, cfg, accs, obs, outs, active, status):
+    """:func:`~prox_env.env.transition` on every active row (one thread); k += 1."""
+    for i in range(xs.shape[0]):
+        if active[i]:
+            status[i] = transition(xs[i], ks[i], actions[i], ps[i], cfg, accs[i], obs[i],
+                                   outs[i])
+            ks[i] += 1
+
+
+def _masked(values: np.ndarray, mask: np.ndarray, every: bool) -> np.ndarray:
+    """``values`` where ``mask`` (rows), zero elsewhere (SyncVectorEnv's fill); a copy
+    of ``values`` when ``every`` row is selected."""
+    if every:
+        return values.copy()
+    m = mask if values.ndim == 1 else mask[:, None]
+    return np.where(m, values, np.zeros((), dtype=values.dtype))
+
+
+class ProxOpsVectorEnv(VectorEnv):
+    """N :class:`~prox_env.env.ProxOpsEnv` episodes in lockstep, stepped by one compiled
+    call. Constructor arguments: ``num_envs``, those of ``ProxOpsEnv`` (same defaults;
+    ``render_mode`` must be None), ``autoreset_mode`` and ``parallel`` (see module)."""
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        scenario: str | os.PathLike | Scenario = "paper_tf600",
+        scenario_overrides: Mapping[str, Any] | Sequence[str] | None = None,
+        control_period: float = 1.0,
+        tf: float | None = None,
+        dt: float | None = None,
+        reward_weights: RewardWeights | Mapping[str, float] | None = None,
+        randomization: RandomizationRanges | Mapping[str, Any] | None = RandomizationRanges(),
+        keep_out_radius: float = 1.0,
+        max_range: float = 5000.0,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        parallel: bool = True,
+        render_mode: str | None = None,
+    ):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
+                or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode: the vector env does not render, got {render_mode!r}")
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(f"autoreset_mode must be one of "
+                             f"{[m.value for m in AutoresetMode]}, got {autoreset_mode!r}") from None
+        self.setup = make_setup(
+            scenario=scenario, scenario_overrides=scenario_overrides,
+            control_period=control_period, tf=tf, dt=dt, reward_weights=reward_weights,
+            randomization=randomization, keep_out_radius=keep_out_radius, max_range=max_range)
+        n = self.num_envs = int(num_envs)
+        self.render_mode = None
+        self.metadata = {"render_modes": [], "autoreset_mode": self.autoreset_mode}
+        self.single_observation_space, self.single_action_space = make_spaces()
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.action_space = batch_space(self.single_action_space, n)
+        self.parallel = bool(parallel)
+        self._batch = transition_batch_parallel if self.parallel else transition_batch_serial
+        self._cfg = self.setup.cfg
+        self._xs = np.zeros((n, STATE_SIZE))
+        self._ps = np.zeros((n, PARAM_SIZE))
+        self._ks = np.zeros(n, dtype=np.int64)
+        self._accs = np.zeros((n, 2))
+        self._obs = np.zeros((n, OBS_SIZE), dtype=np.float32)
+        self._outs = np.zeros((n, OUT_SIZE))
+        self._status = np.full(n, STATUS_RUNNING, dtype=np.int64)
+        self._needs_reset = np.zeros(n, dtype=bool)  # finished last step (autoreset due)
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._seeds: list[int | None] = [None] * n
+        self._started = False
+        self.conditions: list[EpisodeConditions | None] = [None] * n
+
+    # ---------------------------------------------------------------- properties
+    @property
+    def scenario(self) -> Scenario:
+        return self.setup.scenario
+
+    @property
+    def limits(self) -> np.ndarray:
+        return self.setup.limits.copy()
+
+    @property
+    def np_random_seed(self) -> tuple[int | None, ...]:
+        """The seed each row's generator was created from (None before its first reset),
+        like ``SyncVectorEnv.np_random_seed``."""
+        return tuple(self._seeds)
+
+    def control_snapshot(self, i: int):
+        """The :class:`~prox_env.relative.ControlSnapshot` of row i."""
+        return control_snapshot(self._xs[i], float(self._outs[i, O_T]), self._ps[i],
+                                self.setup.p_f)
+
+    # ---------------------------------------------------------------- resets
+    def _reset_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None) -> None:
+        if seed is not None or self._rngs[i] is None:
+            self._rngs[i], self._seeds[i] = seeding.np_random(seed)
+        cond = sample_episode(self._rngs[i], self.setup.scenario, self.setup.randomization,
+                              options)
+        if options and "position" in options:
+            check_reset_position(self.setup, cond)
+        self._xs[i], self._ps[i] = episode_arrays(self.setup.scenario, cond)
+        self.conditions[i] = cond
+        self._ks[i] = 0
+        self._accs[i] = 0.0
+        self._status[i] = STATUS_RUNNING
+        start_record(self._xs[i], self._cfg, self._obs[i], self._outs[i])
+
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict[str, Any] | None = None):
+        """Reset every row (or the rows of ``options["reset_mask"]``); ``seed``: None,
+        an int s (row i gets s + i) or one seed per row. Other ``options`` pin episode
+        values on every reset row (see :mod:`prox_env.episode`); autoresets, like
+        ``SyncVectorEnv``'s, draw without them."""
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed: a list of seeds must have num_envs = {n} entries, "
+                                 f"got {len(seeds)}")
+        options = dict(options) if options else {}
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        else:
+            if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},), "
+                                 f"got {mask!r}")
+            if not mask.any():
+                raise ValueError("options['reset_mask'] must select at least one row")
+        for i in np.flatnonzero(mask):
+            self._reset_row(int(i), seeds[i], options)
+        self._needs_reset[mask] = False
+        self._started = True
+        return self._obs.copy(), self._reset_infos(mask)
+
+    def _reset_infos(self, rows: np.ndarray) -> dict[str, Any]:
+        infos: dict[str, Any] = {}
+        self._add_common(infos, rows)
+        return infos
+
+    def _add_common(self, infos: dict[str, Any], rows: np.ndarray) -> None:
+        """Keys every step and reset info has: status, t, errors, effort totals."""
+        outs = self._outs
+        every = bool(rows.all())
+        status = _STATUS_OBJECTS[self._status]
+        if not every:
+            status[~rows] = None
+        infos["status"], infos["_status"] = status, rows.copy()
+        for key, col in INFO_COLUMNS:
+            infos[key], infos[f"_{key}"] = _masked(outs[:, col], rows, every), rows.copy()
+
+    def _add_step_only(self, infos: dict[str, Any], rows: np.ndarray,
+                       ended: np.ndarray) -> None:
+        """Keys only a step info has (reward terms, wrenches), and at an episode end
+        ``metrics`` and ``is_success``; ``rows``: the rows whose step info this is."""
+        if not rows.any():
+            return
+        outs = self._outs
+        every = bool(rows.all())
+        for key, col in REWARD_COLUMNS:
+            infos[key], infos[f"_{key}"] = _masked(outs[:, col], rows, every), rows.copy()
+        infos["u_cmd"] = _masked(outs[:, O_U_CMD:O_U_CMD + 6], rows, every)
+        infos["u_applied"] = _masked(outs[:, O_U_APPLIED:O_U_APPLIED + 6], rows, every)
+        infos["_u_cmd"], infos["_u_applied"] = rows.copy(), rows.copy()
+        ended = ended & rows
+        if ended.any():
+            metrics: dict[str, Any] = {}
+            for key, col in METRIC_COLUMNS:
+                metrics[key], metrics[f"_{key}"] = _masked(outs[:, col], ended, False), ended.copy()
+            infos["metrics"], infos["_metrics"] = metrics, ended.copy()
+            success = is_success(outs[:, O_POS_ERR], outs[:, O_ATT_ERR]) & ended
+            infos["is_success"], infos["_is_success"] = success, ended.copy()
+
+    def _step_infos(self, rows: np.ndarray) -> dict[str, Any]:
+        """The step infos of ``rows`` (SyncVectorEnv's merge of their single-env infos)."""
+        infos: dict[str, Any] = {}
+        self._add_common(infos, rows)
+        self._add_step_only(infos, rows, self._status != STATUS_RUNNING)
+        return infos
+
+    # ---------------------------------------------------------------- step
+    def step(self, actions):
+        if not self._started:
+            raise RuntimeError("step() before reset()")
+        n = self.num_envs
+        actions = as_action(actions, (n, 6))
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.NEXT_STEP:
+            to_reset = self._needs_reset.copy()
+        else:
+            if mode == AutoresetMode.DISABLED and self._needs_reset.any():
+                raise RuntimeError(
+                    f"step() on finished rows {np.flatnonzero(self._needs_reset).tolist()} "
+                    "with autoreset disabled: reset them with options={'reset_mask': mask}")
+            to_reset = np.zeros(n, dtype=bool)
+        active = ~to_reset
+        bad = first_bad_action(actions, active)
+        if bad >= 0:
+            raise ValueError(f"actions[{bad}] must be finite, got {actions[bad].tolist()}")
+        status = self._status
+        self._batch(self._xs, self._ks, actions, self._ps, self._cfg, self._accs, self._obs,
+                    self._outs, active, status)
+        rewards = np.where(active, self._outs[:, O_REWARD], 0.0)
+        terminated = active & (status >= STATUS_COLLISION)
+        truncated = active & (status == STATUS_TIME_LIMIT)
+        done = terminated | truncated
+        every = np.ones(n, dtype=bool)
+        infos: dict[str, Any] = {}
+        if mode == AutoresetMode.SAME_STEP:
+            if done.any():
+                final_obs = np.full(n, None, dtype=object)
+                for i in np.flatnonzero(done):
+                    final_obs[i] = self._obs[i].copy()
+                infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
+                infos["final_info"], infos["_final_info"] = self._step_infos(done), done.copy()
+                for i in np.flatnonzero(done):
+                    self._reset_row(int(i), None, None)
+            stepped = active & ~done  # the others' top-level info is their reset info
+        else:
+            for i in np.flatnonzero(to_reset):  # NEXT_STEP: last step's finished rows
+                self._reset_row(int(i), None, None)
+            self._needs_reset = done
+            stepped = active
+        self._add_common(infos, every)
+        self._add_step_only(infos, stepped, done)
+        return self._obs.copy(), rewards, terminated, truncated, infos
