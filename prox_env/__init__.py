@@ -13,6 +13,10 @@ that has not imported prox_env (e.g. a subprocess worker), use the id
 
 from gymnasium.envs.registration import register
 
+from ._jit_cache import ensure_fresh_cache
+
+ensure_fresh_cache()  # before any compiled kernel is loaded from the on-disk cache
+
 register(
     id="prox_env/ProxOps-v0",
     entry_point="prox_env.env:ProxOpsEnv",
