@@ -1,0 +1,52 @@
+"""The baselines flown through the env: same numbers as the direct simulation, and
+a reward that ranks them far above doing nothing or acting at random."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import baselines
+import prox_env  # noqa: F401
+from prox_env.config import load_scenario
+from prox_env.policy_adapter import ControllerPolicy
+from prox_env.scoring import METRIC_KEYS
+from prox_env.sim import simulate
+
+PAPER_ID = "prox_env/ProxOpsPaper-v0"
+
+
+def fly(env, policy, seed=0):
+    obs, _ = env.reset(seed=seed)
+    total, start = 0.0, True
+    while True:
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        if terminated or truncated:
+            return total, info
+
+
+@pytest.mark.parametrize("name", ["avftc", "tsmc"])
+def test_baseline_through_env_equals_simulate_at_a_tenth_of_a_second(name):
+    env = gym.make(PAPER_ID, control_period=0.1)
+    scenario = env.unwrapped.scenario
+    _, info = fly(env, ControllerPolicy(baselines.make_controller(name, scenario), env))
+    direct = simulate(load_scenario("paper_tf600"),
+                      baselines.make_controller(name, load_scenario("paper_tf600")))
+    assert info["status"] == "time_limit"
+    for key in METRIC_KEYS:
+        assert info["metrics"][key] == pytest.approx(direct.metrics[key], rel=1e-12), key
+
+
+def test_reward_ranks_the_controllers_far_above_zero_and_random():
+    env = gym.make(PAPER_ID)  # 1 s control period
+    scenario = env.unwrapped.scenario
+    returns = {name: fly(env, ControllerPolicy(baselines.make_controller(name, scenario, seed=0),
+                                               env))[0]
+               for name in ("zero", "random", "tsmc", "avftc")}
+    worst_trivial = max(returns["zero"], returns["random"])
+    # measured at 1 s: zero -1641, random -1713, TSMC -1015, AVFTC -943
+    for name in ("tsmc", "avftc"):
+        assert returns[name] > worst_trivial + 0.3 * abs(worst_trivial), (name, returns)
+    assert returns["avftc"] > returns["tsmc"]  # the order of Table 3's tracking indices
