@@ -32,7 +32,8 @@ from .layout import FOLLOWER, LEADER, P_FOLLOWER_M, S_B, STATE_SIZE
 from .observation import OBS_SIZE, encode_into, observation_bounds
 from .relative import control_snapshot, relative_pose, relative_state
 from .scoring import (METRIC_KEYS, REWARD_TERM_KEYS, RW_SIZE, RewardWeights, effort_increment,
-                      is_success, reward_terms, terminal_penalty, tracking_errors)
+                      is_success, progress_potential, reward_terms, terminal_penalty,
+                      tracking_errors)
 
 # --- episode status --------------------------------------------------------------
 STATUS_RUNNING = 0
@@ -65,18 +66,24 @@ O_POS_ERR = 13  # ||a|| (m)
 O_VEL_ERR = 14  # ||nu_tilde|| (m/s)
 O_ANGVEL_ERR = 15  # ||omega_tilde|| (rad/s)
 O_REWARD = 16  # the reward: sum of the six terms below, in order
-O_TERMS = 17  # 6, REWARD_TERM_KEYS order
-O_T = 23  # time at the end of the step (s)
-O_DELTA_V = 24  # running delta-v (m/s)
-O_TORQUE_IMPULSE = 25  # running torque impulse (N m s)
-OUT_SIZE = 26
+O_TERMS = 17  # 7, REWARD_TERM_KEYS order
+O_T = 24  # time at the end of the step (s)
+O_DELTA_V = 25  # running delta-v (m/s)
+O_TORQUE_IMPULSE = 26  # running torque impulse (N m s)
+OUT_SIZE = 27
+
+# --- per-episode accumulator (float64) ---------------------------------------------
+A_DELTA_V = 0  # running delta-v (m/s)
+A_TORQUE_IMPULSE = 1  # running torque impulse (N m s)
+A_POTENTIAL = 2  # progress potential Phi of the current state (scoring.progress_potential)
+ACC_SIZE = 3
 
 #: (info key, record column) of what every step and reset info holds, besides "status".
 INFO_COLUMNS = (("t", O_T), ("pos_err_m", O_POS_ERR), ("att_err_deg", O_ATT_ERR),
                 ("vel_err_mps", O_VEL_ERR), ("angvel_err_radps", O_ANGVEL_ERR),
                 ("delta_v_mps", O_DELTA_V), ("torque_impulse_Nms", O_TORQUE_IMPULSE))
 #: (info key, record column) of the reward terms, in summation order.
-REWARD_COLUMNS = tuple(zip(REWARD_TERM_KEYS, range(O_TERMS, O_TERMS + 6)))
+REWARD_COLUMNS = tuple(zip(REWARD_TERM_KEYS, range(O_TERMS, O_TERMS + len(REWARD_TERM_KEYS))))
 #: (Table 3 key, record column) of info["metrics"], in METRIC_KEYS order.
 METRIC_COLUMNS = tuple(zip(METRIC_KEYS, (O_ATT_ERR, O_POS_ERR, O_VEL_ERR, O_ANGVEL_ERR,
                                          O_DELTA_V, O_TORQUE_IMPULSE)))
@@ -112,11 +119,12 @@ def _write_errors(eta, xi_rel, out):
 @njit(cache=True)
 def observe(x, t, cfg, obs, out):
     """Observation and tracking errors of state ``x`` at time t (reset): writes ``obs``
-    (13,) and ``out[O_ATT_ERR:O_ANGVEL_ERR + 1]``."""
+    (13,) and ``out[O_ATT_ERR:O_ANGVEL_ERR + 1]``; returns the progress potential."""
     eta, xi_rel = relative_state(x, cfg[C_P_F:C_P_F + 3])
     _write_errors(eta, xi_rel, out)
     tf = cfg[C_TF]
     encode_into(eta, xi_rel, (tf - t) / tf, obs)
+    return progress_potential(eta, xi_rel, cfg[C_RW:C_RW + RW_SIZE])
 
 
 @njit(cache=True)
@@ -129,7 +137,7 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     RK4 step the separation ||X|| is checked: inside ``keep_out`` (collision), beyond
     ``max_range``, or NaN ends the episode there (the step is cut short). Then the
     relative state (Eq. 22, 24), the tracking errors, the effort increments (added
-    to ``acc`` = [delta-v, torque impulse]), the reward terms and the observation
+    to ``acc`` (``A_*`` offsets)), the reward terms and the observation
     (into ``obs``; left untouched if the state is not finite).
 
     Returns the status code (``STATUS_*``), or ``BAD_ACTION`` without touching
@@ -172,17 +180,21 @@ def transition(x, k, action, p, cfg, acc, obs, out):
         duration = n_done * h
     if status == STATUS_RUNNING and not _all_finite(x):
         status = STATUS_NON_FINITE
+    rw = cfg[C_RW:C_RW + RW_SIZE]
     if status == STATUS_NON_FINITE:
         for i in range(4):
             out[O_ATT_ERR + i] = np.nan
+        potential = progress_potential(np.full(6, np.inf), np.zeros(6), rw)
     else:
         eta, xi_rel = relative_state(x, cfg[C_P_F:C_P_F + 3])
         _write_errors(eta, xi_rel, out)
         encode_into(eta, xi_rel, max(tf - t1, 0.0) / tf, obs)
+        potential = progress_potential(eta, xi_rel, rw)
+    r_progress = potential - acc[A_POTENTIAL]  # potential-based shaping, telescopes
+    acc[A_POTENTIAL] = potential
     d_dv, d_imp = effort_increment(u, p[P_FOLLOWER_M], duration)
-    acc[0] += d_dv
-    acc[1] += d_imp
-    rw = cfg[C_RW:C_RW + RW_SIZE]
+    acc[A_DELTA_V] += d_dv
+    acc[A_TORQUE_IMPULSE] += d_imp
     reward, r_pos, r_att, r_vel, r_angvel, r_effort = reward_terms(
         out[O_POS_ERR], math.radians(out[O_ATT_ERR]), out[O_VEL_ERR], out[O_ANGVEL_ERR],
         u, limits, duration, rw)
@@ -192,16 +204,17 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     for i in range(6):
         out[O_U_CMD + i] = u_cmd[i]
         out[O_U_APPLIED + i] = u[i]
-    out[O_REWARD] = reward + r_term
+    out[O_REWARD] = reward + r_progress + r_term
     out[O_TERMS] = r_pos
     out[O_TERMS + 1] = r_att
     out[O_TERMS + 2] = r_vel
     out[O_TERMS + 3] = r_angvel
     out[O_TERMS + 4] = r_effort
-    out[O_TERMS + 5] = r_term
+    out[O_TERMS + 5] = r_progress
+    out[O_TERMS + 6] = r_term
     out[O_T] = t1
-    out[O_DELTA_V] = acc[0]
-    out[O_TORQUE_IMPULSE] = acc[1]
+    out[O_DELTA_V] = acc[A_DELTA_V]
+    out[O_TORQUE_IMPULSE] = acc[A_TORQUE_IMPULSE]
     return status
 
 
@@ -363,9 +376,11 @@ def reset_info(out: np.ndarray) -> dict:
     return info
 
 
-def start_record(x, cfg, obs, out) -> None:
-    """Observation and record of an episode's initial state (t = 0, no effort yet)."""
-    observe(x, 0.0, cfg, obs, out)
+def start_record(x, cfg, obs, out, acc) -> None:
+    """Observation, record and accumulator of an episode's initial state (t = 0, no
+    effort yet, the progress potential of the initial state)."""
+    acc[:] = 0.0
+    acc[A_POTENTIAL] = observe(x, 0.0, cfg, obs, out)
     out[O_T] = out[O_DELTA_V] = out[O_TORQUE_IMPULSE] = 0.0
 
 
@@ -434,7 +449,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
 
     c(e) = min(1, log1p(e/s)/log1p(E/s)), with the errors at the end of the step,
     resolution scales s = 1 cm, 1 mrad, 1 mm/s, 1e-5 rad/s, saturations
-    E = 1000 m, π rad, 10 m/s, 0.1 rad/s, weights w = 1, 1, 0.5, 0.5 and w_u = 0.1,
+    E = 10 km, π rad, 100 m/s, 1 rad/s, weights w = 1, 1, 0.5, 0.5 and w_u = 0.1,
     T = 1 s (all fields of `RewardWeights`). Every term lies in [−wΔt/T, 0]: dense,
     bounded, and the return does not depend on the control period. On a physical
     termination r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T (the worst return the
@@ -531,7 +546,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
         self._n_ctrl = self.setup.n_control_steps
         self._x = np.zeros(STATE_SIZE)
         self._p = np.zeros(0)
-        self._acc = np.zeros(2)
+        self._acc = np.zeros(ACC_SIZE)
         self._obs = np.zeros(OBS_SIZE, dtype=np.float32)
         self._out = np.zeros(OUT_SIZE)
         self._k = 0
@@ -587,11 +602,10 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
             check_reset_position(self.setup, cond)
         self._x, self._p = episode_arrays(self.setup.scenario, cond)
         self.conditions = cond
-        self._acc[:] = 0.0
         self._k = 0
         self._t = 0.0
         self._status = STATUS_RUNNING
-        start_record(self._x, self._cfg, self._obs, self._out)
+        start_record(self._x, self._cfg, self._obs, self._out, self._acc)
         if self.render_mode is not None:
             self._trail = [relative_pose(self._x)[1]]
         return self._obs.copy(), reset_info(self._out)

@@ -78,13 +78,20 @@ def table3_metrics(eta_final, xi_rel_final, u_applied, mass, control_period) -> 
 #
 #     c_i = min(1, log1p(e_i / s_i) / log1p(E_i / s_i))            in [0, 1]
 #     c_u = ||u_applied / limits||^2 / 6                            in [0, 1]
-#     r   = -(dt / T) * (sum_i w_i c_i + w_u c_u)  [+ r_terminal]
+#     r   = -(dt / T) * (sum_i w_i c_i + w_u c_u) + (Phi(s_k+1) - Phi(s_k))  [+ r_terminal]
+#     Phi = -w_p [c_Theta(||Theta + T_p omega||) + c_a(||beta + T_p nu||)]
 #
 # s_i is the error's resolution scale, E_i the error at which its cost saturates, T a
 # time scale. Each term lies in [-w dt / T, 0], so the reward is dense, bounded, and a
 # return is -(1/T) * the time integral of the costs: invariant to the control period.
 # The log cost keeps a gradient from kilometres down to the scale s_i, like the
-# Table 3 indices that span five decades. On a physical termination (collision,
+# Table 3 indices that span five decades. The progress term is potential-based
+# shaping (Ng et al., 1999): it telescopes to Phi(s_end) - Phi(s_0) over an episode, so
+# it cannot change which policy is best, but it pays at once for steering the
+# "lookahead" error eta + T_p xi (a linear sliding variable, Eq. 35 with Gamma = 1/T_p
+# and r = 1) towards zero: a torque or force changes xi, hence Phi, within the step,
+# where the error costs only respond after the attitude or position has moved. On a
+# physical termination (collision,
 # out of range, non-finite state) r_terminal = -w_terminal (sum_i w_i + w_u) (t_f - t)/T
 # is charged once: the worst return the remaining time could have produced, so ending
 # an episode early never pays.
@@ -96,14 +103,15 @@ SUCCESS_ATT_ERR_DEG = 1.0
 
 #: info keys of the reward terms, in the order they are summed into the reward.
 REWARD_TERM_KEYS = ("reward_pos", "reward_att", "reward_vel", "reward_angvel",
-                    "reward_effort", "reward_terminal")
+                    "reward_effort", "reward_progress", "reward_terminal")
 
 # Offsets in RewardWeights.to_array() (read by the compiled reward).
 RW_W_POS, RW_W_ATT, RW_W_VEL, RW_W_ANGVEL, RW_W_EFFORT, RW_W_TERMINAL = range(6)
 RW_S_POS, RW_S_ATT, RW_S_VEL, RW_S_ANGVEL = range(6, 10)
 RW_E_POS, RW_E_ATT, RW_E_VEL, RW_E_ANGVEL = range(10, 14)
 RW_TIME_SCALE = 14
-RW_SIZE = 15
+RW_W_PROGRESS, RW_PROGRESS_HORIZON = 15, 16
+RW_SIZE = 17
 
 
 @dataclass(frozen=True)
@@ -135,17 +143,23 @@ class RewardWeights:
     velocity_scale_mps: float = 1e-3
     #: s_omega (rad/s): angular-velocity resolution.
     angular_velocity_scale_radps: float = 1e-5
-    #: E_a (m): position error at which its cost saturates at 1.
-    position_saturation_m: float = 1e3
+    #: E_a (m): position error at which its cost saturates at 1. Beyond the env's
+    #: default max_range (5 km), so the cost keeps a slope wherever an episode can go:
+    #: with 1 km, a policy drifting out (zero control reaches 3.2 km) saw a flat reward.
+    position_saturation_m: float = 1e4
     #: E_Theta (rad): attitude error at which its cost saturates (pi: never before).
     attitude_saturation_rad: float = math.pi
     #: E_nu (m/s): velocity error at which its cost saturates.
-    velocity_saturation_mps: float = 10.0
+    velocity_saturation_mps: float = 100.0
     #: E_omega (rad/s): angular-velocity error at which its cost saturates.
-    angular_velocity_saturation_radps: float = 0.1
+    angular_velocity_saturation_radps: float = 1.0
     #: T (s): time scale; at a control period equal to T each step's reward is in
     #: [-(sum of weights), 0].
     time_scale_s: float = 1.0
+    #: w_p, weight of the potential-based progress term (0 disables it).
+    progress: float = 0.0
+    #: T_p (s): lookahead horizon of the progress potential, sigma = eta + T_p xi.
+    progress_horizon_s: float = 50.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -154,7 +168,8 @@ class RewardWeights:
                     or not math.isfinite(value):
                 raise ValueError(f"RewardWeights.{f.name} must be a finite number, got {value!r}")
             object.__setattr__(self, f.name, float(value))
-        for name in ("position", "attitude", "velocity", "angular_velocity", "effort", "terminal"):
+        for name in ("position", "attitude", "velocity", "angular_velocity", "effort", "terminal",
+                     "progress"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"RewardWeights.{name} must be >= 0, got {getattr(self, name)!r}")
         for err in ("position", "attitude", "velocity", "angular_velocity"):
@@ -167,8 +182,9 @@ class RewardWeights:
             if saturation <= scale:
                 raise ValueError(f"RewardWeights.{err}_saturation_{unit} must be > "
                                  f"{err}_scale_{unit} = {scale!r}, got {saturation!r}")
-        if self.time_scale_s <= 0.0:
-            raise ValueError(f"RewardWeights.time_scale_s must be > 0, got {self.time_scale_s!r}")
+        for name in ("time_scale_s", "progress_horizon_s"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"RewardWeights.{name} must be > 0, got {getattr(self, name)!r}")
 
     @property
     def total_weight(self) -> float:
@@ -183,7 +199,7 @@ class RewardWeights:
             self.velocity_scale_mps, self.angular_velocity_scale_radps,
             self.position_saturation_m, self.attitude_saturation_rad,
             self.velocity_saturation_mps, self.angular_velocity_saturation_radps,
-            self.time_scale_s])
+            self.time_scale_s, self.progress, self.progress_horizon_s])
 
 
 @njit(cache=True)
@@ -220,6 +236,24 @@ def reward_terms(pos_err_m, att_err_rad, vel_err_mps, angvel_err_radps, u_applie
 
 
 @njit(cache=True)
+def progress_potential(eta, xi_rel, rw):
+    """Phi = -w_p [c_Theta(||Theta + T_p omega||) + c_a(||beta + T_p nu||)] in [-2 w_p, 0]:
+    the potential of the progress term (formula above); a non-finite state costs 2 w_p."""
+    if rw[RW_W_PROGRESS] == 0.0:
+        return 0.0
+    horizon = rw[RW_PROGRESS_HORIZON]
+    rot = 0.0
+    trans = 0.0
+    for i in range(3):
+        a = eta[i] + horizon * xi_rel[i]
+        b = eta[3 + i] + horizon * xi_rel[3 + i]
+        rot += a * a
+        trans += b * b
+    return -rw[RW_W_PROGRESS] * (error_cost(math.sqrt(rot), rw[RW_S_ATT], rw[RW_E_ATT])
+                                 + error_cost(math.sqrt(trans), rw[RW_S_POS], rw[RW_E_POS]))
+
+
+@njit(cache=True)
 def terminal_penalty(rw, time_remaining):
     """-w_terminal (sum_i w_i + w_u) (t_f - t) / T: charged once on a physical
     termination with ``time_remaining`` = t_f - t (s) left."""
@@ -239,8 +273,8 @@ def episode_return(eta, xi_rel, u_applied, limits, control_period,
                    weights: RewardWeights | None = None) -> float:
     """The env's return of a recorded run (e.g. :class:`~prox_env.sim.Trajectory`
     ``eta``, ``xi_rel``, ``u_applied``, n rows at the control steps, n - 1 applied):
-    step k earns the reward of the errors at t_{k+1} and ``u_applied[k]``. No terminal
-    term (a recorded run reaches t_f)."""
+    step k earns the reward of the errors at t_{k+1} and ``u_applied[k]``, plus the
+    progress term Phi(s_{k+1}) - Phi(s_k). No terminal term (a recorded run reaches t_f)."""
     rw = (weights or RewardWeights()).to_array()
     limits = np.asarray(limits, dtype=float)
     eta, xi_rel, u_applied = (np.asarray(a, dtype=float) for a in (eta, xi_rel, u_applied))
@@ -249,4 +283,6 @@ def episode_return(eta, xi_rel, u_applied, limits, control_period,
         att_deg, pos, vel, rate = tracking_errors(eta[k + 1], xi_rel[k + 1])
         total += reward_terms(pos, math.radians(att_deg), vel, rate, u_applied[k], limits,
                               float(control_period), rw)[0]
+        total += progress_potential(eta[k + 1], xi_rel[k + 1], rw) - progress_potential(
+            eta[k], xi_rel[k], rw)
     return total

@@ -43,7 +43,7 @@ from .config import Scenario
 from .env import (INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR, O_POS_ERR, O_REWARD, O_T,
                   O_U_APPLIED, O_U_CMD, OUT_SIZE, REWARD_COLUMNS, STATUS_COLLISION, STATUS_NAMES,
                   STATUS_RUNNING, STATUS_TIME_LIMIT, as_action, check_reset_position,
-                  make_setup, make_spaces, start_record, transition)
+                  make_setup, make_spaces, start_record, transition, ACC_SIZE)
 from .episode import EpisodeConditions, RandomizationRanges, episode_arrays, sample_episode
 from .layout import PARAM_SIZE, STATE_SIZE
 from .observation import OBS_SIZE
@@ -147,7 +147,7 @@ class ProxOpsVectorEnv(VectorEnv):
         self._xs = np.zeros((n, STATE_SIZE))
         self._ps = np.zeros((n, PARAM_SIZE))
         self._ks = np.zeros(n, dtype=np.int64)
-        self._accs = np.zeros((n, 2))
+        self._accs = np.zeros((n, ACC_SIZE))
         self._obs = np.zeros((n, OBS_SIZE), dtype=np.float32)
         self._outs = np.zeros((n, OUT_SIZE))
         self._status = np.full(n, STATUS_RUNNING, dtype=np.int64)
@@ -188,9 +188,8 @@ class ProxOpsVectorEnv(VectorEnv):
         self._xs[i], self._ps[i] = episode_arrays(self.setup.scenario, cond)
         self.conditions[i] = cond
         self._ks[i] = 0
-        self._accs[i] = 0.0
         self._status[i] = STATUS_RUNNING
-        start_record(self._xs[i], self._cfg, self._obs[i], self._outs[i])
+        start_record(self._xs[i], self._cfg, self._obs[i], self._outs[i], self._accs[i])
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None):

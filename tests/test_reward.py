@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from prox_env.scoring import (SUCCESS_ATT_ERR_DEG, SUCCESS_POS_ERR_M, RewardWeights,
-                              episode_return, error_cost, is_success, reward_terms,
-                              terminal_penalty)
+from prox_env.scoring import (REWARD_TERM_KEYS, SUCCESS_ATT_ERR_DEG, SUCCESS_POS_ERR_M,
+                              RewardWeights, episode_return, error_cost, is_success,
+                              progress_potential, reward_terms, terminal_penalty)
 
 LIMITS = np.array([0.01, 0.01, 0.01, 5.67, 5.67, 5.67])
 RW = RewardWeights()
@@ -105,3 +105,36 @@ def test_success_thresholds():
 def test_bad_weights_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=f"RewardWeights.{field}"):
         RewardWeights(**kwargs)
+
+
+def test_progress_potential_hand_computed():
+    rw = RewardWeights(progress=2.0, progress_horizon_s=10.0)
+    eta = np.array([0.1, 0.0, 0.0, 3.0, 0.0, 4.0])
+    xi = np.array([-0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
+    # sigma_rot = 0.1 - 10 * 0.01 = 0 (on the surface), sigma_trans = ||(3, 0, 4)|| = 5 m
+    expected = -2.0 * (0.0 + math.log1p(5.0 / rw.position_scale_m)
+                       / math.log1p(rw.position_saturation_m / rw.position_scale_m))
+    assert progress_potential(eta, xi, rw.to_array()) == pytest.approx(expected, abs=1e-15)
+    assert progress_potential(eta, xi, RW_ARR) == 0.0  # disabled by default
+
+
+def test_progress_term_telescopes_over_an_episode():
+    import gymnasium as gym
+
+    import prox_env  # noqa: F401
+    from prox_env.relative import relative_state
+    rw = RewardWeights(progress=5.0)
+    env = gym.make("prox_env/ProxOpsPaper-v0", reward_weights=rw, tf=60.0)
+    env.reset(seed=0)
+    p_f = env.unwrapped.setup.p_f
+    phi0 = progress_potential(*relative_state(env.unwrapped._x, p_f), rw.to_array())
+    rng = np.random.default_rng(0)
+    total, done = 0.0, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 6))
+        total += info["reward_progress"]
+        assert reward == sum(info[k] for k in REWARD_TERM_KEYS)
+        done = terminated or truncated
+    phi1 = progress_potential(*relative_state(env.unwrapped._x, p_f), rw.to_array())
+    assert total == pytest.approx(phi1 - phi0, rel=1e-12, abs=1e-12)
+    assert abs(total) > 1e-3
