@@ -9,7 +9,7 @@ n_envs: 16
 vec_env: native                      # the batched compiled env, one call steps all 16
 normalize:
   norm_obs: true
-  norm_reward: true
+  norm_reward: false                 # measured: with reward normalisation PPO did not improve in 600k steps
   clip_obs: 10.0
 policy: MlpPolicy
 policy_kwargs:
