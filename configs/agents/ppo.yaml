@@ -4,7 +4,9 @@ algo: ppo
 env_id: prox_env/ProxOps-v0          # randomised episodes around the paper case
 env_kwargs:
   control_period: 1.0                # s, the action is held for 10 RK4 steps
-n_timesteps: 3000000
+  reward_weights:                    # training-time shaping; evaluation uses the default reward
+    progress: 100.0                  # potential-based progress term (scoring.progress_potential)
+n_timesteps: 4000000
 n_envs: 16
 vec_env: native                      # the batched compiled env, one call steps all 16
 normalize:

@@ -3,8 +3,10 @@
 algo: sac
 env_id: prox_env/ProxOps-v0
 env_kwargs:
-  control_period: 1.0
-n_timesteps: 500000
+  control_period: 1.0                # s, the action is held for 10 RK4 steps
+  reward_weights:                    # training-time shaping; evaluation uses the default reward
+    progress: 100.0                  # potential-based progress term (scoring.progress_potential)
+n_timesteps: 400000
 n_envs: 8
 vec_env: native
 normalize:
