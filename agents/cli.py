@@ -20,7 +20,9 @@ def cmd_train(args) -> int:
 def cmd_evaluate(args) -> int:
     from .evaluate import evaluate, markdown_table, write_results
     specs = args.policy or ["avftc"]
-    summaries, _ = evaluate(specs, env_id=args.env, episodes=args.episodes, seed=args.seed)
+    env_kwargs = {} if args.control_period is None else {"control_period": args.control_period}
+    summaries, _ = evaluate(specs, env_id=args.env, episodes=args.episodes, seed=args.seed,
+                            env_kwargs=env_kwargs)
     if args.out:
         write_results(args.out, {args.env: summaries})
     if args.json:
@@ -60,6 +62,8 @@ def add_subcommands(sub) -> None:
     ev.add_argument("--episodes", type=int, default=1)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--env", default="prox_env/ProxOpsPaper-v0")
+    ev.add_argument("--control-period", type=float,
+                    help="env control period in s (default: the env's, 1 s)")
     ev.add_argument("--out", help="write results.json / results.csv here")
     ev.add_argument("--json", action="store_true", help="print one JSON object keyed by policy")
     ev.set_defaults(func=cmd_evaluate)

@@ -113,6 +113,8 @@ def default_config_path(algo: str) -> Path:
 
 def load_agent_config(path=None, *, algo: str | None = None) -> AgentConfig:
     """Load ``path`` (default ``configs/agents/<algo>.yaml``) into an :class:`AgentConfig`."""
+    if algo is not None and algo not in ALGOS:
+        raise AgentConfigError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
     if path is None:
         if algo is None:
             raise AgentConfigError("give a config path or an algorithm")
