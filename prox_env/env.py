@@ -445,18 +445,22 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     ## Rewards
     Per control step of duration Δt (:mod:`prox_env.scoring`, the one reward):
 
-    r = −(Δt/T)·[w_a c(‖a‖) + w_Θ c(‖Θ̃‖) + w_ν c(‖ν̃‖) + w_ω c(‖ω̃‖) + w_u ‖u/limits‖²/6] + r_terminal,
+    r = −(Δt/T)·[w_a c(‖a‖) + w_Θ c(‖Θ̃‖) + w_ν c(‖ν̃‖) + w_ω c(‖ω̃‖) + w_u ‖u/limits‖²/6]
+        + [Φ(s_{k+1}) − Φ(s_k)] + r_terminal,
 
     c(e) = min(1, log1p(e/s)/log1p(E/s)), with the errors at the end of the step,
     resolution scales s = 1 cm, 1 mrad, 1 mm/s, 1e-5 rad/s, saturations
     E = 10 km, π rad, 100 m/s, 1 rad/s, weights w = 1, 1, 0.5, 0.5 and w_u = 0.1,
     T = 1 s (all fields of `RewardWeights`). Every term lies in [−wΔt/T, 0]: dense,
-    bounded, and the return does not depend on the control period. On a physical
-    termination r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T (the worst return the
-    remaining time could give; w_terminal = 1) is charged once, so crashing never
-    pays. `info` carries each term (`reward_pos`, `reward_att`, `reward_vel`,
-    `reward_angvel`, `reward_effort`, `reward_terminal`); they sum, in this order,
-    exactly to the reward.
+    bounded, and the return does not depend on the control period. The optional
+    progress term (off by default, `RewardWeights.progress` = w_p) is potential-based
+    shaping with Φ = −w_p[c_Θ(‖Θ̃ + T_p ω̃‖) + c_a(‖β̃ + T_p ν̃‖)], T_p = 50 s: it
+    telescopes to Φ(s_end) − Φ(s_0) over an episode, and the shipped agents train with
+    w_p = 100. On a physical termination r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T
+    (the worst return the remaining time could give; w_terminal = 1) is charged once,
+    so crashing never pays. `info` carries each term (`reward_pos`, `reward_att`,
+    `reward_vel`, `reward_angvel`, `reward_effort`, `reward_progress`,
+    `reward_terminal`); they sum, in this order, exactly to the reward.
 
     ## Starting State
     `ProxOpsPaper-v0`: Table 2, X(0) = [500, 500, 300] m, Ẋ(0) = [3.17, 1.39, 1.89] m/s,
