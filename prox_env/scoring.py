@@ -79,7 +79,7 @@ def table3_metrics(eta_final, xi_rel_final, u_applied, mass, control_period) -> 
 #     c_i = min(1, log1p(e_i / s_i) / log1p(E_i / s_i))            in [0, 1]
 #     c_u = ||u_applied / limits||^2 / 6                            in [0, 1]
 #     r   = -(dt / T) * (sum_i w_i c_i + w_u c_u) + (Phi(s_k+1) - Phi(s_k))  [+ r_terminal]
-#     Phi = -w_p [c_Theta(||Theta + T_p omega||) + c_a(||beta + T_p nu||)]
+#     Phi = -w_p [c_Theta(||Theta + T_p omega||) + g_p c_a(||beta + T_p nu||)]
 #
 # s_i is the error's resolution scale, E_i the error at which its cost saturates, T a
 # time scale. Each term lies in [-w dt / T, 0], so the reward is dense, bounded, and a
@@ -110,8 +110,8 @@ RW_W_POS, RW_W_ATT, RW_W_VEL, RW_W_ANGVEL, RW_W_EFFORT, RW_W_TERMINAL = range(6)
 RW_S_POS, RW_S_ATT, RW_S_VEL, RW_S_ANGVEL = range(6, 10)
 RW_E_POS, RW_E_ATT, RW_E_VEL, RW_E_ANGVEL = range(10, 14)
 RW_TIME_SCALE = 14
-RW_W_PROGRESS, RW_PROGRESS_HORIZON = 15, 16
-RW_SIZE = 17
+RW_W_PROGRESS, RW_PROGRESS_HORIZON, RW_PROGRESS_TRANSLATION_GAIN = 15, 16, 17
+RW_SIZE = 18
 
 
 @dataclass(frozen=True)
@@ -160,6 +160,10 @@ class RewardWeights:
     progress: float = 0.0
     #: T_p (s): lookahead horizon of the progress potential, sigma = eta + T_p xi.
     progress_horizon_s: float = 50.0
+    #: g_p, gain of the translational part of the progress potential. The log cost is
+    #: flat far out (at 1 km a full-thrust step moves c_a ~15x less than a full-torque
+    #: step moves c_Theta), so position is learnt long after attitude unless g_p > 1.
+    progress_translation_gain: float = 1.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -169,7 +173,7 @@ class RewardWeights:
                 raise ValueError(f"RewardWeights.{f.name} must be a finite number, got {value!r}")
             object.__setattr__(self, f.name, float(value))
         for name in ("position", "attitude", "velocity", "angular_velocity", "effort", "terminal",
-                     "progress"):
+                     "progress", "progress_translation_gain"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"RewardWeights.{name} must be >= 0, got {getattr(self, name)!r}")
         for err in ("position", "attitude", "velocity", "angular_velocity"):
@@ -199,7 +203,8 @@ class RewardWeights:
             self.velocity_scale_mps, self.angular_velocity_scale_radps,
             self.position_saturation_m, self.attitude_saturation_rad,
             self.velocity_saturation_mps, self.angular_velocity_saturation_radps,
-            self.time_scale_s, self.progress, self.progress_horizon_s])
+            self.time_scale_s, self.progress, self.progress_horizon_s,
+            self.progress_translation_gain])
 
 
 @njit(cache=True)
@@ -237,8 +242,9 @@ def reward_terms(pos_err_m, att_err_rad, vel_err_mps, angvel_err_radps, u_applie
 
 @njit(cache=True)
 def progress_potential(eta, xi_rel, rw):
-    """Phi = -w_p [c_Theta(||Theta + T_p omega||) + c_a(||beta + T_p nu||)] in [-2 w_p, 0]:
-    the potential of the progress term (formula above); a non-finite state costs 2 w_p."""
+    """Phi = -w_p [c_Theta(||Theta + T_p omega||) + g_p c_a(||beta + T_p nu||)] in
+    [-w_p (1 + g_p), 0]: the potential of the progress term (formula above); a
+    non-finite state has the lowest potential."""
     if rw[RW_W_PROGRESS] == 0.0:
         return 0.0
     horizon = rw[RW_PROGRESS_HORIZON]
@@ -249,8 +255,10 @@ def progress_potential(eta, xi_rel, rw):
         b = eta[3 + i] + horizon * xi_rel[3 + i]
         rot += a * a
         trans += b * b
-    return -rw[RW_W_PROGRESS] * (error_cost(math.sqrt(rot), rw[RW_S_ATT], rw[RW_E_ATT])
-                                 + error_cost(math.sqrt(trans), rw[RW_S_POS], rw[RW_E_POS]))
+    return -rw[RW_W_PROGRESS] * (
+        error_cost(math.sqrt(rot), rw[RW_S_ATT], rw[RW_E_ATT])
+        + rw[RW_PROGRESS_TRANSLATION_GAIN] * error_cost(math.sqrt(trans), rw[RW_S_POS],
+                                                        rw[RW_E_POS]))
 
 
 @njit(cache=True)
