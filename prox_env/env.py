@@ -450,13 +450,13 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
 
     c(e) = min(1, log1p(e/s)/log1p(E/s)), with the errors at the end of the step,
     resolution scales s = 1 cm, 1 mrad, 1 mm/s, 1e-5 rad/s, saturations
-    E = 10 km, π rad, 100 m/s, 1 rad/s, weights w = 1, 1, 0.5, 0.5 and w_u = 0.1,
+    E = 10 km, π rad, 100 m/s, 1 rad/s, weights w = 2, 1, 0.1, 0.1 and w_u = 0.1,
     T = 1 s (all fields of `RewardWeights`). Every term lies in [−wΔt/T, 0]: dense,
     bounded, and the return does not depend on the control period. The optional
     progress term (off by default, `RewardWeights.progress` = w_p) is potential-based
     shaping with Φ = −w_p[c_Θ(‖Θ̃ + T_p ω̃‖) + c_a(‖β̃ + T_p ν̃‖)], T_p = 50 s: it
-    telescopes to Φ(s_end) − Φ(s_0) over an episode, and the shipped agents train with
-    w_p = 100. On a physical termination r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T
+    telescopes to Φ(s_end) − Φ(s_0) over an episode; the shipped agents train with
+    w_p = 100 and the translational part weighted g_p = 10. On a physical termination r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T
     (the worst return the remaining time could give; w_terminal = 1) is charged once,
     so crashing never pays. `info` carries each term (`reward_pos`, `reward_att`,
     `reward_vel`, `reward_angvel`, `reward_effort`, `reward_progress`,

@@ -123,13 +123,16 @@ class RewardWeights:
     """
 
     #: w_a, weight of the position-error cost.
-    position: float = 1.0
+    position: float = 2.0
     #: w_Theta, weight of the attitude-error cost.
     attitude: float = 1.0
-    #: w_nu, weight of the velocity-error cost.
-    velocity: float = 0.5
+    #: w_nu, weight of the velocity-error cost. Kept small: measured on the paper case
+    #: with w_a = 1, w_nu = w_omega = 0.5, a policy that stops and holds at 889 m scored
+    #: -831 against AVFTC's -818 (the transit's velocity cost almost paid for staying
+    #: away); with w_a = 2, w_nu = w_omega = 0.1 it scores -1160 against -957.
+    velocity: float = 0.1
     #: w_omega, weight of the angular-velocity-error cost.
-    angular_velocity: float = 0.5
+    angular_velocity: float = 0.1
     #: w_u, weight of the control-effort cost ||u/limits||^2 / 6.
     effort: float = 0.1
     #: Multiplier of the worst-case remaining return charged once on a physical

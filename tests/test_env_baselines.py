@@ -46,7 +46,7 @@ def test_reward_ranks_the_controllers_far_above_zero_and_random():
                                                env))[0]
                for name in ("zero", "random", "tsmc", "avftc")}
     worst_trivial = max(returns["zero"], returns["random"])
-    # measured at 1 s: zero -1641, random -1713, TSMC -1015, AVFTC -943
+    # measured at 1 s (default weights): zero -1684, random -1728, TSMC -1033, AVFTC -957
     for name in ("tsmc", "avftc"):
         assert returns[name] > worst_trivial + 0.3 * abs(worst_trivial), (name, returns)
     assert returns["avftc"] > returns["tsmc"]  # the order of Table 3's tracking indices

@@ -66,10 +66,10 @@ def test_terminal_penalty_is_the_worst_remaining_return():
 
 
 def test_weights_change_the_terms():
-    rw = RewardWeights(position=2.0, effort=0.0, time_scale_s=10.0).to_array()
+    rw = RewardWeights(position=3.0 * RW.position, effort=0.0, time_scale_s=10.0).to_array()
     base = terms(5.0, 0.1, 0.1, 1e-3, u=LIMITS)
     out = terms(5.0, 0.1, 0.1, 1e-3, u=LIMITS, rw=rw)
-    assert out[1] == pytest.approx(2.0 * base[1] / 10.0)
+    assert out[1] == pytest.approx(3.0 * base[1] / 10.0)
     assert out[5] == 0.0
 
 

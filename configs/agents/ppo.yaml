@@ -6,6 +6,7 @@ env_kwargs:
   control_period: 1.0                # s, the action is held for 10 RK4 steps
   reward_weights:                    # training-time shaping; evaluation uses the default reward
     progress: 100.0                  # potential-based progress term (scoring.progress_potential)
+    progress_translation_gain: 10.0  # position was learnt long after attitude with 1
 n_timesteps: 4000000
 n_envs: 16
 vec_env: native                      # the batched compiled env, one call steps all 16

@@ -6,7 +6,8 @@ env_kwargs:
   control_period: 1.0                # s, the action is held for 10 RK4 steps
   reward_weights:                    # training-time shaping; evaluation uses the default reward
     progress: 100.0                  # potential-based progress term (scoring.progress_potential)
-n_timesteps: 400000
+    progress_translation_gain: 10.0  # position was learnt long after attitude with 1
+n_timesteps: 300000
 n_envs: 8
 vec_env: native
 normalize:
