@@ -454,11 +454,11 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     T = 1 s (all fields of `RewardWeights`). Every term lies in [−wΔt/T, 0]: dense,
     bounded, and the return does not depend on the control period. The optional
     progress term (off by default, `RewardWeights.progress` = w_p) is potential-based
-    shaping with Φ = −w_p[c_Θ(‖Θ̃ + T_p ω̃‖) + c_a(‖β̃ + T_p ν̃‖)], T_p = 50 s: it
-    telescopes to Φ(s_end) − Φ(s_0) over an episode; the shipped agents train with
-    w_p = 100 and the translational part weighted g_p = 10. On a physical termination r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T
-    (the worst return the remaining time could give; w_terminal = 1) is charged once,
-    so crashing never pays. `info` carries each term (`reward_pos`, `reward_att`,
+    shaping with Φ = −w_p[c_Θ(‖Θ̃ + T_p ω̃‖) + g_p c_a(‖β̃ + T_p ν̃‖)], T_p = 50 s:
+    it telescopes to Φ(s_end) − Φ(s_0) over an episode; the shipped agents train with
+    w_p = 100, g_p = 10. On a physical termination
+    r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T (the worst return the remaining
+    time could give; w_terminal = 1) is charged once, so crashing never pays. `info` carries each term (`reward_pos`, `reward_att`,
     `reward_vel`, `reward_angvel`, `reward_effort`, `reward_progress`,
     `reward_terminal`); they sum, in this order, exactly to the reward.
 
