@@ -18,13 +18,20 @@ def cmd_train(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
+    from pathlib import Path
+
     from .evaluate import evaluate, markdown_table, write_results
+    from .plots import plot_box, plot_histories
     specs = args.policy or ["avftc"]
     env_kwargs = {} if args.control_period is None else {"control_period": args.control_period}
-    summaries, _ = evaluate(specs, env_id=args.env, episodes=args.episodes, seed=args.seed,
-                            env_kwargs=env_kwargs)
-    if args.out:
-        write_results(args.out, {args.env: summaries})
+    summaries, raw = evaluate(specs, env_id=args.env, episodes=args.episodes, seed=args.seed,
+                              env_kwargs=env_kwargs, record=True)
+    out = Path(args.out)
+    write_results(out, {args.env: summaries})
+    plot_histories(raw, out / "histories.png", title=f"{args.env}, seed {args.seed}")
+    if args.episodes > 1:
+        plot_box(raw, out / "boxplots.png")
+    print(f"results.json, results.csv and plots in {out}", file=sys.stderr)
     if args.json:
         print(json.dumps(summaries))
     else:
@@ -64,7 +71,8 @@ def add_subcommands(sub) -> None:
     ev.add_argument("--env", default="prox_env/ProxOpsPaper-v0")
     ev.add_argument("--control-period", type=float,
                     help="env control period in s (default: the env's, 1 s)")
-    ev.add_argument("--out", help="write results.json / results.csv here")
+    ev.add_argument("--out", default="results/evaluate",
+                    help="folder for results.json, results.csv and the plots")
     ev.add_argument("--json", action="store_true", help="print one JSON object keyed by policy")
     ev.set_defaults(func=cmd_evaluate)
 

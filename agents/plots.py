@@ -39,8 +39,8 @@ def plot_training_curve(evaluations_npz, out_png, title: str = "") -> bool:
     return True
 
 
-def plot_histories(raw_paper: dict, out_png) -> None:
-    """‖a‖, ‖Θ̃‖ and control effort on the paper case, every policy overlaid."""
+def plot_histories(raw_paper: dict, out_png, title: str = "Paper case (ProxOpsPaper-v0)") -> None:
+    """‖a‖, ‖Θ̃‖ and control effort of each policy's first episode, overlaid."""
     plt = _pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), dpi=120, sharex=True)
     panels = (("pos_err_m", "‖a‖ (m)", True), ("att_err_deg", "‖Θ̃‖ (deg)", True),
@@ -57,7 +57,7 @@ def plot_histories(raw_paper: dict, out_png) -> None:
     for ax in axes[1]:
         ax.set_xlabel("time (s)")
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle("Paper case (ProxOpsPaper-v0)")
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(out_png)
     plt.close(fig)
@@ -77,7 +77,7 @@ def plot_box(raw_random: dict, out_png) -> None:
         ax.tick_params(axis="x", labelrotation=30, labelsize=8)
         ax.grid(alpha=0.3, axis="y")
     n_ep = len(next(iter(raw_random.values()))) if raw_random else 0
-    fig.suptitle(f"Randomised episodes (ProxOps-v0, {n_ep} fixed seeds)")
+    fig.suptitle(f"Randomised episodes ({n_ep} fixed seeds)")
     fig.tight_layout()
     fig.savefig(out_png)
     plt.close(fig)

@@ -83,9 +83,11 @@ def test_evaluator_matches_the_reproduction_for_avftc():
         assert summaries["avftc"][key] == pytest.approx(rec["metrics"][key], rel=1e-12), key
 
 
-def test_evaluate_json_keyed_by_policy(capsys):
+def test_evaluate_json_keyed_by_policy(capsys, tmp_path):
     assert main(["evaluate", "--policy", "zero", "--policy", "avftc", "--json",
-                 "--env", "prox_env/ProxOpsPaper-v0"]) == 0
+                 "--env", "prox_env/ProxOpsPaper-v0", "--out", str(tmp_path)]) == 0
+    for name in ("results.json", "results.csv", "histories.png"):
+        assert (tmp_path / name).is_file()
     out = json.loads(capsys.readouterr().out)
     assert set(out) == {"zero", "avftc"}
     for s in out.values():
@@ -148,3 +150,13 @@ def test_model_trained_on_another_observation_layout(trained, tmp_path):
     (run / "env_spec.json").write_text(json.dumps(spec))
     with pytest.raises(PolicyLoadError, match="trained on observation layout"):
         make_policy(f"ppo:{run}", gym.make("prox_env/ProxOpsPaper-v0"))
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_shipped_models_load_and_fly_the_paper_case(algo):
+    """The committed models (agents/models/<algo>/) run one full paper episode and end
+    within the issue's bar of 5 m and 5 deg."""
+    summaries, _ = evaluate([algo], env_id="prox_env/ProxOpsPaper-v0", episodes=1)
+    s = summaries[algo]
+    assert s["statuses"] == {"time_limit": 1}
+    assert s["pos_err_m"] < 5.0 and s["att_err_deg"] < 5.0
