@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prox_env.render import cube_around
 from prox_env.scoring import tracking_errors
 
 __all__ = ["FIGURE_FILES", "error_histories", "relative_configuration", "make_figures"]
@@ -177,8 +178,7 @@ def _fig6(path, runs, p_f):
         pts.append(X)
         ax.plot(X[:, 0], X[:, 1], X[:, 2], **{**STYLE[name], **FIG6_LINES[name]})
     pts = np.vstack(pts)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0) * 1.05
+    half = cube_around(ax, pts, margin=1.05)
     arrow = 0.12 * half
     if "avftc" in runs:
         traj = runs["avftc"][0]
@@ -203,10 +203,6 @@ def _fig6(path, runs, p_f):
                label=f"target $p_f$ = {tuple(float(v) for v in p_f)} m")
     for i, c in enumerate(AXIS_COLOURS):  # legend entries for the body axes
         ax.plot([], [], color=c, lw=2, label=f"follower body axis {'xyz'[i]} (columns of Q)")
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.set_box_aspect((1, 1, 1))
     ax.set_xlabel("X (m), leader x")
     ax.set_ylabel("Y (m), leader y")
     ax.set_zlabel("Z (m), leader z")

@@ -14,6 +14,19 @@ AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")  # body x, y, z
 AXIS_FRACTION = 0.15  # body-axis arrows, as a fraction of the scene size
 
 
+def cube_around(ax, points: np.ndarray, margin: float = 1.1, min_half: float = 1.0) -> float:
+    """Give the 3-D axes ``ax`` equal, cubic limits around ``points`` (n, 3), with
+    ``margin`` on the half-width; returns the half-width (m)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    half = max(0.5 * float(np.max(hi - lo)), min_half) * margin
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1.0, 1.0, 1.0))
+    return half
+
+
 class PoseRenderer:
     """Draws one frame per :meth:`render` call on a reused Agg figure."""
 
@@ -33,8 +46,7 @@ class PoseRenderer:
         ax.cla()
         X = trail[-1]
         pts = np.vstack([trail, np.zeros((1, 3)), p_f[None, :]])
-        centre = 0.5 * (pts.max(axis=0) + pts.min(axis=0))
-        half = max(0.5 * float(np.max(pts.max(axis=0) - pts.min(axis=0))), 1.0) * 1.1
+        half = cube_around(ax, pts)
         arrow = AXIS_FRACTION * 2.0 * half
         ax.plot(trail[:, 0], trail[:, 1], trail[:, 2], color="0.4", lw=1.0, label="follower path")
         ax.scatter(*p_f, color="tab:orange", marker="x", s=40, label="p_f")
@@ -44,10 +56,6 @@ class PoseRenderer:
             e[i] = arrow
             ax.quiver(0.0, 0.0, 0.0, *e, color=AXIS_COLOURS[i], lw=1.0)
             ax.quiver(*X, *(arrow * Q[:, i]), color=AXIS_COLOURS[i], lw=2.0)
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
-        ax.set_zlim(centre[2] - half, centre[2] + half)
-        ax.set_box_aspect((1.0, 1.0, 1.0))
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
