@@ -30,7 +30,7 @@ def plot_training_curve(evaluations_npz, out_png, title: str = "") -> bool:
     fig, ax = plt.subplots(figsize=(6, 3.5), dpi=120)
     ax.plot(data["timesteps"], data["results"].mean(axis=1), marker=".")
     ax.set_xlabel("timesteps")
-    ax.set_ylabel("evaluation return")
+    ax.set_ylabel("evaluation return\n(training reward, incl. shaping)")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     fig.tight_layout()

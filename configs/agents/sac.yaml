@@ -7,7 +7,7 @@ env_kwargs:
   reward_weights:                    # training-time shaping; evaluation uses the default reward
     progress: 100.0                  # potential-based progress term (scoring.progress_potential)
     progress_translation_gain: 10.0  # position was learnt long after attitude with 1
-n_timesteps: 300000
+n_timesteps: 400000
 n_envs: 8
 vec_env: native
 normalize:
@@ -16,7 +16,8 @@ normalize:
   clip_obs: 10.0
 policy: MlpPolicy
 policy_kwargs:
-  net_arch: [256, 256]
+  net_arch: [128, 128]               # measured: at 100k steps [128, 128] scored -1305 on the
+                                     # paper case against -1599 for [256, 256], at 2x the speed
   activation_fn: relu
 hyperparams:
   learning_rate: 3.0e-4
@@ -29,8 +30,8 @@ hyperparams:
   gradient_steps: 4                  # ... 4 gradient steps
   ent_coef: auto
 eval_env_id: prox_env/ProxOpsPaper-v0
-eval_freq: 50000
+eval_freq: 100000
 eval_episodes: 1
-checkpoint_freq: 100000
+checkpoint_freq: 400000
 torch_threads: 1
 seed: 0
