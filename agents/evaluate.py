@@ -20,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 import prox_env  # noqa: F401
+from prox_env.control import ControllerDiverged
 from prox_env.scoring import METRIC_KEYS
 
 from .policies import make_policy
@@ -40,12 +41,22 @@ class EpisodeResult:
 
 
 def run_episode(env, policy, seed: int, record: bool = False) -> EpisodeResult:
-    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``."""
+    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``.
+
+    A controller whose adaptive estimates escape (:class:`ControllerDiverged`) ends its
+    episode with status ``"controller_diverged"``, no success, and the indices of the
+    state it had reached.
+    """
     obs, info = env.reset(seed=seed)
     total, start = 0.0, True
     hist = {k: [] for k in ("t", *HISTORY_KEYS, "torque_norm", "force_norm")} if record else {}
     while True:
-        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        try:
+            action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        except ControllerDiverged:
+            metrics = {k: float(info[k]) for k in METRIC_KEYS}
+            return EpisodeResult(total, False, "controller_diverged", metrics,
+                                 {k: np.asarray(v) for k, v in hist.items()})
         start = False
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)

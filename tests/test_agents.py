@@ -163,3 +163,19 @@ def test_shipped_models_load_and_fly_the_paper_case(algo):
     s = summaries[algo]
     assert s["statuses"] == {"time_limit": 1}
     assert s["pos_err_m"] < 5.0 and s["att_err_deg"] < 5.0
+
+
+def test_a_diverging_controller_ends_its_episode_with_a_status():
+    import gymnasium as gym
+
+    from agents.evaluate import run_episode
+    from baselines import AVFTC
+    from prox_env.policy_adapter import ControllerPolicy
+    env = gym.make("prox_env/ProxOpsPaper-v0", control_period=0.1, tf=300.0)
+    # SPEC [D6]: with the proof's regressor at t_f = 300 s (Gamma doubled by [D11]),
+    # c2 escapes near 88 s
+    controller = AVFTC.from_scenario(env.unwrapped.scenario, adaptation_regressor="psi")
+    result = run_episode(env, ControllerPolicy(controller, env), seed=0)
+    assert result.status == "controller_diverged" and not result.success
+    assert set(result.metrics) == set(METRIC_KEYS)
+    assert all(np.isfinite(v) for v in result.metrics.values())
