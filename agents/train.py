@@ -81,6 +81,7 @@ def train(cfg: AgentConfig, out_dir, *, resume=None, progress_bar: bool = True,
         if stats is not None and isinstance(train_env, VecNormalize):
             train_env.obs_rms, train_env.ret_rms = stats.obs_rms, stats.ret_rms
         model.set_env(train_env)
+        model.tensorboard_log = str(out / "tb")  # the loaded model points at its old run
     else:
         model = cls(cfg.policy, train_env, policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs),
                     tensorboard_log=str(out / "tb"), seed=cfg.seed, verbose=verbose,
