@@ -38,7 +38,8 @@ def trained(tmp_path_factory):
     runs = {}
     for algo in ("ppo", "sac"):
         out = tmp_path_factory.mktemp(algo)
-        train(tiny_config(algo), out, progress_bar=False)
+        # PPO with the progress bar `prox-env train` shows by default (needs tqdm + rich)
+        train(tiny_config(algo), out, progress_bar=algo == "ppo")
         runs[algo] = out
     return runs
 
@@ -179,9 +180,3 @@ def test_a_diverging_controller_ends_its_episode_with_a_status():
     assert result.status == "controller_diverged" and not result.success
     assert set(result.metrics) == set(METRIC_KEYS)
     assert all(np.isfinite(v) for v in result.metrics.values())
-
-
-def test_progress_bar_dependencies_are_installed():
-    """`prox-env train` shows SB3's progress bar by default, which needs tqdm and rich."""
-    import rich  # noqa: F401
-    import tqdm  # noqa: F401
