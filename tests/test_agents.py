@@ -157,9 +157,6 @@ def test_model_trained_on_another_observation_layout(trained, tmp_path):
 def test_shipped_models_load_and_fly_the_paper_case(algo):
     """The committed models (agents/models/<algo>/) run one full paper episode and end
     within the issue's bar of 5 m and 5 deg."""
-    from agents.policies import SHIPPED_MODELS
-    if not (SHIPPED_MODELS / algo / "model.zip").is_file():  # TEMPORARY until shipped
-        pytest.skip("not shipped yet")
     summaries, _ = evaluate([algo], env_id="prox_env/ProxOpsPaper-v0", episodes=1)
     s = summaries[algo]
     assert s["statuses"] == {"time_limit": 1}
