@@ -21,7 +21,7 @@ import numpy as np
 
 import prox_env  # noqa: F401
 from prox_env.control import ControllerDiverged
-from prox_env.scoring import METRIC_KEYS
+from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
 
 from .policies import make_policy
 
@@ -108,8 +108,8 @@ def evaluate(specs, *, env_id: str = PAPER_ENV, episodes: int = 1, seed: int = 0
 
 def markdown_table(summaries: dict, title: str = "") -> str:
     """One row per policy: return, success and the Table 3 indices."""
-    heads = ["policy", "return (mean ± std)", "success", "‖Θ̃‖ deg", "‖a‖ m", "‖t‖ m/s",
-             "‖ω‖ rad/s", "Δv m/s", "∫‖τ‖ N·m·s"]
+    heads = ["policy", "return (mean ± std)", "success",
+             *(f"{METRIC_LABELS[k][1]} {METRIC_LABELS[k][2]}" for k in METRIC_KEYS)]
     lines = [f"**{title}**", ""] if title else []
     lines += ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for name, s in summaries.items():

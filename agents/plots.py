@@ -6,11 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prox_env.scoring import METRIC_KEYS
-
-INDEX_LABELS = {"att_err_deg": "‖Θ̃(t_f)‖ (deg)", "pos_err_m": "‖a(t_f)‖ (m)",
-                "vel_err_mps": "‖t(t_f)‖ (m/s)", "angvel_err_radps": "‖ω(t_f)‖ (rad/s)",
-                "delta_v_mps": "Δv (m/s)", "torque_impulse_Nms": "∫‖τ‖dt (N·m·s)"}
+from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
 
 
 def _pyplot():
@@ -71,7 +67,7 @@ def plot_box(raw_random: dict, out_png) -> None:
     for ax, key in zip(axes.ravel(), METRIC_KEYS):
         data = [[r.metrics[key] for r in raw_random[n]] for n in names]
         ax.boxplot(data, tick_labels=names, showfliers=True)
-        ax.set_title(INDEX_LABELS[key], fontsize=10)
+        ax.set_title(f"{METRIC_LABELS[key][1]} ({METRIC_LABELS[key][2]})", fontsize=10)
         if key in ("att_err_deg", "pos_err_m", "vel_err_mps", "angvel_err_radps"):
             ax.set_yscale("log")
         ax.tick_params(axis="x", labelrotation=30, labelsize=8)

@@ -18,7 +18,7 @@ so a reproduced/published ratio on that row is only good to about ±25 %).
 
 from __future__ import annotations
 
-from prox_env.scoring import METRIC_KEYS
+from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
 
 __all__ = ["PAPER_REFERENCE", "PAPER_DOI", "PUBLISHED_TABLE3", "PUBLISHED_TABLE4",
            "INDEX_LABELS", "published"]
@@ -51,14 +51,7 @@ PUBLISHED_TABLE4 = {
 }
 
 #: key -> (ASCII label, Unicode label, unit), in the paper's row order.
-INDEX_LABELS = {
-    "att_err_deg": ("||Theta~(tf)||", "‖Θ̃(t_f)‖", "deg"),
-    "pos_err_m": ("||a(tf)||", "‖a(t_f)‖", "m"),
-    "vel_err_mps": ("||t(tf)||", "‖t(t_f)‖", "m/s"),
-    "angvel_err_radps": ("||omega(tf)||", "‖ω(t_f)‖", "rad/s"),
-    "delta_v_mps": ("delta-v", "Δv", "m/s"),
-    "torque_impulse_Nms": ("int ||tau_c|| dt", "∫‖τ_c‖dt", "N·m·s"),
-}
+INDEX_LABELS = METRIC_LABELS
 
 
 def published(controller: str, tf: float):

@@ -18,13 +18,9 @@ CONTROLLER_CHOICES = ("none", "zero", "random", "tsmc", "avftc")
 
 
 def _format_metrics(metrics: dict) -> str:
-    from .scoring import METRIC_KEYS
-    labels = {
-        "att_err_deg": ("||Theta(tf)||", "deg"), "pos_err_m": ("||a(tf)||", "m"),
-        "vel_err_mps": ("||t(tf)||", "m/s"), "angvel_err_radps": ("||omega(tf)||", "rad/s"),
-        "delta_v_mps": ("delta-v", "m/s"), "torque_impulse_Nms": ("int ||tau|| dt", "N m s"),
-    }
-    lines = [f"  {labels[k][0]:<16} {metrics[k]:>12.6g} {labels[k][1]}" for k in METRIC_KEYS]
+    from .scoring import METRIC_KEYS, METRIC_LABELS
+    lines = [f"  {METRIC_LABELS[k][0]:<16} {metrics[k]:>12.6g} {METRIC_LABELS[k][2]}"
+             for k in METRIC_KEYS]
     return "\n".join(lines)
 
 

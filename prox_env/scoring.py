@@ -34,6 +34,15 @@ from . import lie
 
 METRIC_KEYS = ("att_err_deg", "pos_err_m", "vel_err_mps", "angvel_err_radps",
                "delta_v_mps", "torque_impulse_Nms")
+#: key -> (ASCII label, Unicode label, unit) of each index, in the paper's row order.
+METRIC_LABELS = {
+    "att_err_deg": ("||Theta~(tf)||", "‖Θ̃(t_f)‖", "deg"),
+    "pos_err_m": ("||a(tf)||", "‖a(t_f)‖", "m"),
+    "vel_err_mps": ("||t(tf)||", "‖t(t_f)‖", "m/s"),
+    "angvel_err_radps": ("||omega(tf)||", "‖ω(t_f)‖", "rad/s"),
+    "delta_v_mps": ("delta-v", "Δv", "m/s"),
+    "torque_impulse_Nms": ("int ||tau_c|| dt", "∫‖τ_c‖dt", "N·m·s"),
+}
 
 
 @njit(cache=True)
