@@ -2,10 +2,10 @@
 a reward that ranks them far above doing nothing or acting at random."""
 
 import gymnasium as gym
-import numpy as np
 import pytest
 
 import baselines
+from agents.evaluate import run_episode
 import prox_env  # noqa: F401
 from prox_env.config import load_scenario
 from prox_env.policy_adapter import ControllerPolicy
@@ -15,35 +15,23 @@ from prox_env.sim import simulate
 PAPER_ID = "prox_env/ProxOpsPaper-v0"
 
 
-def fly(env, policy, seed=0):
-    obs, _ = env.reset(seed=seed)
-    total, start = 0.0, True
-    while True:
-        action, _ = policy.predict(obs, episode_start=np.array([start]))
-        start = False
-        obs, reward, terminated, truncated, info = env.step(action)
-        total += reward
-        if terminated or truncated:
-            return total, info
-
-
 @pytest.mark.parametrize("name", ["avftc", "tsmc"])
 def test_baseline_through_env_equals_simulate_at_a_tenth_of_a_second(name):
     env = gym.make(PAPER_ID, control_period=0.1)
     scenario = env.unwrapped.scenario
-    _, info = fly(env, ControllerPolicy(baselines.make_controller(name, scenario), env))
+    result = run_episode(env, ControllerPolicy(baselines.make_controller(name, scenario), env), 0)
     direct = simulate(load_scenario("paper_tf600"),
                       baselines.make_controller(name, load_scenario("paper_tf600")))
-    assert info["status"] == "time_limit"
+    assert result.status == "time_limit"
     for key in METRIC_KEYS:
-        assert info["metrics"][key] == pytest.approx(direct.metrics[key], rel=1e-12), key
+        assert result.metrics[key] == pytest.approx(direct.metrics[key], rel=1e-12), key
 
 
 def test_reward_ranks_the_controllers_far_above_zero_and_random():
     env = gym.make(PAPER_ID)  # 1 s control period
     scenario = env.unwrapped.scenario
-    returns = {name: fly(env, ControllerPolicy(baselines.make_controller(name, scenario, seed=0),
-                                               env))[0]
+    returns = {name: run_episode(env, ControllerPolicy(
+        baselines.make_controller(name, scenario, seed=0), env), 0).episode_return
                for name in ("zero", "random", "tsmc", "avftc")}
     worst_trivial = max(returns["zero"], returns["random"])
     # measured at 1 s (default weights): zero -1684, random -1728, TSMC -1033, AVFTC -957
