@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,8 @@ import yaml
 
 ALGOS = ("ppo", "sac")
 VEC_ENVS = ("native", "subproc", "dummy")
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "agents"
+#: The packaged agent configurations (``configs/agents/`` of the repository).
+CONFIG_DIR = Path(str(resources.files("prox_env.configs") / "agents"))
 # arguments of the SB3 constructors that train() sets itself, not the YAML
 RESERVED_HYPERPARAMS = ("policy", "env", "policy_kwargs", "tensorboard_log", "verbose", "seed",
                         "device", "_init_setup_model")

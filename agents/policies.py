@@ -107,7 +107,7 @@ def make_policy(spec: str, env, seed: int | None = None):
     """The policy named by ``spec`` for ``env`` (a single, unwrapped-accessible env)."""
     algo, _, path = spec.partition(":")
     if algo in BASELINES and not path:
-        import baselines
+        from prox_env import baselines
         from prox_env.policy_adapter import ControllerPolicy
         controller = baselines.make_controller(algo, env.unwrapped.scenario, seed=seed)
         return ControllerPolicy(controller, env)

@@ -7,6 +7,14 @@ environment's policy adaptor drive them all the same way.
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from prox_env._jit_cache import PACKAGE_DIR as _ENV_LIBRARY_DIR
+from prox_env._jit_cache import ensure_fresh_cache
+
+# before any kernel of this package loads from the cache: they call the env library's
+ensure_fresh_cache(Path(__file__).resolve().parent, depends_on=[_ENV_LIBRARY_DIR])
+
 from prox_env.actuators import wrench_limits
 from prox_env.config import Scenario
 

@@ -1,11 +1,14 @@
 """Keep numba's on-disk cache consistent with the sources.
 
 numba keys each cached kernel on its own source file only: a kernel that calls a
-function from another module (``env.transition`` -> ``dynamics.rk4_step`` ->
+function from another module (``kernel.transition`` -> ``dynamics.rk4_step`` ->
 ``lie``...) keeps its stale machine code when only the callee's file changes. On
-import, a stamp of every source file of the compiled packages is compared with the
-one recorded beside the cache; when it differs, all cached kernels of those
-packages are dropped and recompiled on first use. Cheap: one ``stat`` per file.
+import, each compiled package compares a stamp of its own sources *and of the packages
+its kernels call into* with the one recorded beside its cache; when it differs, the
+package's cached kernels are dropped and recompiled on first use. Cheap: one ``stat``
+per file. The env library calls :func:`ensure_fresh_cache` for itself; a package
+above it (``prox_env.baselines``) calls it with ``depends_on`` naming the env library,
+so no package names a layer above its own.
 
 With ``NUMBA_CACHE_DIR`` set the cache lives elsewhere and this check is skipped.
 """
@@ -14,43 +17,40 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
-#: Packages whose kernels are cached (they call each other's compiled functions).
-COMPILED_PACKAGES = ("prox_env", "baselines")
 STAMP_NAME = "jit_sources.stamp"
+#: The env library's own directory (what packages above it name in ``depends_on``).
+PACKAGE_DIR = Path(__file__).resolve().parent
 
 
-def _package_dirs() -> list[Path]:
-    here = Path(__file__).resolve().parent
-    dirs = [here.parent / name for name in COMPILED_PACKAGES]
-    return [d for d in dirs if d.is_dir()]
-
-
-def sources_stamp(dirs) -> str:
+def sources_stamp(dirs: Sequence[Path]) -> str:
+    """A digest of the name, size and mtime of every ``*.py`` file in ``dirs``."""
     h = hashlib.sha256()
     for d in dirs:
-        for f in sorted(d.glob("*.py")):
+        for f in sorted(Path(d).glob("*.py")):
             st = f.stat()
-            h.update(f"{d.name}/{f.name}:{st.st_size}:{st.st_mtime_ns};".encode())
+            h.update(f"{Path(d).name}/{f.name}:{st.st_size}:{st.st_mtime_ns};".encode())
     return h.hexdigest()
 
 
-def ensure_fresh_cache() -> bool:
-    """Drop the cached kernels if any source changed; returns True if it purged."""
+def ensure_fresh_cache(package_dir: Path = PACKAGE_DIR, depends_on: Sequence[Path] = ()) -> bool:
+    """Drop the cached kernels of ``package_dir`` if its sources or those of
+    ``depends_on`` changed since the last check; returns True if it purged."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return False
-    dirs = _package_dirs()
-    stamp_file = dirs[0] / "__pycache__" / STAMP_NAME
-    stamp = sources_stamp(dirs)
+    package_dir = Path(package_dir)
+    cache = package_dir / "__pycache__"
+    stamp_file = cache / STAMP_NAME
+    stamp = sources_stamp([package_dir, *map(Path, depends_on)])
     try:
         if stamp_file.is_file() and stamp_file.read_text() == stamp:
             return False
-        for d in dirs:
-            for pattern in ("*.nbi", "*.nbc"):
-                for f in (d / "__pycache__").glob(pattern):
-                    f.unlink(missing_ok=True)
-        stamp_file.parent.mkdir(exist_ok=True)
+        for pattern in ("*.nbi", "*.nbc"):
+            for f in cache.glob(pattern):
+                f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
         stamp_file.write_text(stamp)
     except OSError:  # read-only install: numba then uses its own user cache directory
         return False

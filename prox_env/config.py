@@ -930,8 +930,9 @@ def apply_overrides(
 
 
 def packaged_scenarios() -> list[str]:
-    """Names of the scenario files shipped in ``prox_env/configs/``."""
-    root = resources.files("prox_env") / "configs"
+    """Names of the packaged scenario files (``configs/`` of the repository, installed
+    as ``prox_env.configs``)."""
+    root = resources.files("prox_env.configs")
     if not root.is_dir():
         return []
     return sorted(p.name[: -len(".yaml")] for p in root.iterdir() if p.name.endswith(".yaml"))
@@ -945,9 +946,9 @@ def _read_scenario_text(path_or_name: str | os.PathLike[str]) -> tuple[str, str]
     name = os.fspath(path_or_name)
     stem = name[: -len(".yaml")] if name.endswith(".yaml") else name
     if stem and "/" not in stem and os.sep not in stem:
-        packaged = resources.files("prox_env") / "configs" / f"{stem}.yaml"
+        packaged = resources.files("prox_env.configs") / f"{stem}.yaml"
         if packaged.is_file():
-            return packaged.read_text(encoding="utf-8"), f"prox_env/configs/{stem}.yaml"
+            return packaged.read_text(encoding="utf-8"), f"configs/{stem}.yaml"
     raise ScenarioNotFoundError(
         f"scenario {name!r} not found: no such file, and not a packaged scenario name "
         f"(packaged: {', '.join(packaged_scenarios()) or 'none'})"
@@ -961,7 +962,7 @@ def load_scenario(
     """Load, override and validate a scenario.
 
     ``path_or_name`` is a YAML file path, or a bare name such as ``"paper_tf600"`` that
-    resolves to the packaged ``prox_env/configs/paper_tf600.yaml`` (an existing file
+    resolves to the packaged ``configs/paper_tf600.yaml`` (an existing file
     takes precedence). ``overrides``: see :func:`parse_overrides`. Errors are
     :class:`ConfigError` (:class:`ScenarioNotFoundError` for a missing file); errors in
     the file's content name the source file.

@@ -9,10 +9,10 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents.config import AgentConfigError, load_agent_config  # noqa: E402
-from agents.evaluate import compare, evaluate, markdown_table  # noqa: E402
-from agents.policies import PolicyLoadError, make_policy  # noqa: E402
-from agents.train import train  # noqa: E402
+from prox_env.agents.config import AgentConfigError, load_agent_config  # noqa: E402
+from prox_env.agents.evaluate import compare, evaluate, markdown_table  # noqa: E402
+from prox_env.agents.policies import PolicyLoadError, make_policy  # noqa: E402
+from prox_env.agents.train import train  # noqa: E402
 from prox_env.cli import main  # noqa: E402
 from prox_env.scoring import METRIC_KEYS  # noqa: E402
 
@@ -75,7 +75,7 @@ def test_resume_from_a_run(trained, tmp_path):
 
 
 def test_evaluator_matches_the_reproduction_for_avftc():
-    from baselines.reproduce import run_paper_cases
+    from prox_env.baselines.reproduce import run_paper_cases
     summaries, _ = evaluate(["avftc"], env_id="prox_env/ProxOpsPaper-v0", episodes=1,
                             env_kwargs={"control_period": 0.1})
     records, _, _ = run_paper_cases(progress=False)
@@ -166,8 +166,8 @@ def test_shipped_models_load_and_fly_the_paper_case(algo):
 def test_a_diverging_controller_ends_its_episode_with_a_status():
     import gymnasium as gym
 
-    from agents.evaluate import run_episode
-    from baselines import AVFTC
+    from prox_env.agents.evaluate import run_episode
+    from prox_env.baselines import AVFTC
     from prox_env.policy_adapter import ControllerPolicy
     env = gym.make("prox_env/ProxOpsPaper-v0", control_period=0.1, tf=300.0)
     # SPEC [D6]: with the proof's regressor at t_f = 300 s (Gamma doubled by [D11]),

@@ -6,11 +6,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-import baselines
-from baselines.avftc import (AVFTC, BOUNDARY_CORLESS_LEITMANN, BOUNDARY_LITERAL,
+from prox_env import baselines
+from prox_env.baselines.avftc import (AVFTC, BOUNDARY_CORLESS_LEITMANN, BOUNDARY_LITERAL,
                              robust_term)
-from baselines.sliding import sliding_variable, terminal_gain
-from baselines.tsmc import TSMC
+from prox_env.baselines.sliding import sliding_variable, terminal_gain
+from prox_env.baselines.tsmc import TSMC
 from prox_env import lie
 from prox_env.config import load_scenario
 from prox_env.control import ControllerDiverged

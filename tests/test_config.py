@@ -6,6 +6,7 @@ import copy
 import dataclasses
 import json
 import math
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -51,13 +52,6 @@ def _key_tree(d):
 # --------------------------------------------------------------------------- files
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_repo_and_package_copies_identical(name):
-    repo = (ROOT / "configs" / f"{name}.yaml").read_bytes()
-    pkg = (ROOT / "prox_env" / "configs" / f"{name}.yaml").read_bytes()
-    assert repo == pkg
-
-
 def test_packaged_names():
     assert set(NAMES) <= set(packaged_scenarios())
 
@@ -90,7 +84,7 @@ def test_files_hold_spec_values(name, by):
     source = {
         "name": name,
         "repo_path": ROOT / "configs" / f"{name}.yaml",
-        "package_path": str(ROOT / "prox_env" / "configs" / f"{name}.yaml"),
+        "package_path": str(resources.files("prox_env.configs") / f"{name}.yaml"),
     }[by]
     s = load_scenario(source)
     assert s.name == name

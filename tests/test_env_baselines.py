@@ -4,8 +4,8 @@ a reward that ranks them far above doing nothing or acting at random."""
 import gymnasium as gym
 import pytest
 
-import baselines
-from agents.evaluate import run_episode
+from prox_env import baselines
+from prox_env.agents.evaluate import run_episode
 import prox_env  # noqa: F401
 from prox_env.config import load_scenario
 from prox_env.policy_adapter import ControllerPolicy

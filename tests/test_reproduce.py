@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from baselines.paper import INDEX_LABELS, PUBLISHED_TABLE3, PUBLISHED_TABLE4, published
-from baselines.reproduce import (
+from prox_env.baselines.paper import INDEX_LABELS, PUBLISHED_TABLE3, PUBLISHED_TABLE4, published
+from prox_env.baselines.reproduce import (
     ACCEPTANCE_FACTOR,
     RUNS,
     TRACKING_KEYS,
@@ -208,7 +208,7 @@ def test_cli_reproduce(tmp_path, capsys):
 def test_diverged_run_is_recorded_not_nan(monkeypatch):
     """With the proof's regressor [D6] c2_hat escapes at t ~ 88 s in the 300 s case:
     the run is reported as diverged, with no metrics and no NaN."""
-    import baselines.reproduce as rep
+    import prox_env.baselines.reproduce as rep
     from prox_env.config import load_scenario
 
     monkeypatch.setattr(rep, "load_scenario", lambda name: load_scenario(

@@ -10,11 +10,11 @@ import time
 
 import numpy as np
 
-from .config import Scenario, load_scenario
-from .dynamics import propagate
-from .model import initial_state, pack_params
-from .reference import propagate_ref
-from .sim import simulate
+from prox_env.config import Scenario, load_scenario
+from prox_env.dynamics import propagate
+from prox_env.model import initial_state, pack_params
+from prox_env.reference import propagate_ref
+from prox_env.sim import simulate
 
 
 def _best_time(fn, repeats: int = 3) -> float:
@@ -122,7 +122,7 @@ def run_benchmarks(scenario_name: str = "paper_tf600") -> dict:
     figures = {}
     figures.update(bench_integrator(scenario))
     figures.update(bench_paper_run(scenario))
-    from baselines import make_controller
+    from prox_env.baselines import make_controller
     for name in ("avftc", "tsmc"):
         figures.update(bench_paper_run(scenario, lambda n=name: make_controller(n, scenario),
                                        key=f"{name}_paper_run_s"))

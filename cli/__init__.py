@@ -18,7 +18,7 @@ CONTROLLER_CHOICES = ("none", "zero", "random", "tsmc", "avftc")
 
 
 def _format_metrics(metrics: dict) -> str:
-    from .scoring import METRIC_KEYS, METRIC_LABELS
+    from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
     lines = [f"  {METRIC_LABELS[k][0]:<16} {metrics[k]:>12.6g} {METRIC_LABELS[k][2]}"
              for k in METRIC_KEYS]
     return "\n".join(lines)
@@ -28,13 +28,13 @@ def make_controller(name: str, scenario, seed: int | None = None):
     """The controller named on the command line (``none`` gives zero control)."""
     if name in ("none", "zero"):
         return None
-    from baselines import make_controller as make_baseline
+    from prox_env.baselines import make_controller as make_baseline
     return make_baseline(name, scenario, seed=seed)
 
 
 def cmd_simulate(args) -> int:
-    from .config import load_scenario
-    from .sim import simulate
+    from prox_env.config import load_scenario
+    from prox_env.sim import simulate
 
     scenario = load_scenario(args.scenario, args.set)
     controller = make_controller(args.controller, scenario, seed=args.seed)
@@ -72,7 +72,7 @@ def cmd_bench(args) -> int:
 
 def cmd_reproduce(args) -> int:
     """Tables 3-4 and Figs. 2-6 of the paper (baselines.reproduce); exit 1 if a run diverged."""
-    from baselines.reproduce import format_tables, reproduce
+    from prox_env.baselines.reproduce import format_tables, reproduce
 
     results = reproduce(args.out, progress=not args.no_progress, figures=not args.no_figures)
     print(format_tables(results, "text"))
@@ -125,13 +125,13 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=cmd_reproduce)
 
-    from agents.cli import add_subcommands  # train / evaluate / compare (SB3 imported lazily)
+    from .agents import add_subcommands  # train / evaluate / compare (SB3 imported lazily)
     add_subcommands(sub)
     return parser
 
 
 def main(argv=None) -> int:
-    from .config import ConfigError
+    from prox_env.config import ConfigError
 
     args = build_parser().parse_args(argv)
     try:

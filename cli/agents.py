@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 import sys
 
-from .config import ALGOS
+from prox_env.agents.config import ALGOS
 
 
 def cmd_train(args) -> int:
-    from .train import train_from_cli
+    from prox_env.agents.train import train_from_cli
     out = train_from_cli(args.algo, config=args.config, timesteps=args.timesteps, seed=args.seed,
                          n_envs=args.n_envs, out=args.out, resume=args.resume,
                          progress_bar=not args.no_progress)
@@ -20,8 +20,8 @@ def cmd_train(args) -> int:
 def cmd_evaluate(args) -> int:
     from pathlib import Path
 
-    from .evaluate import evaluate, markdown_table, write_results
-    from .plots import plot_box, plot_histories
+    from prox_env.agents.evaluate import evaluate, markdown_table, write_results
+    from prox_env.agents.plots import plot_box, plot_histories
     specs = args.policy or ["avftc"]
     env_kwargs = {} if args.control_period is None else {"control_period": args.control_period}
     summaries, raw = evaluate(specs, env_id=args.env, episodes=args.episodes, seed=args.seed,
@@ -41,7 +41,7 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .evaluate import compare, markdown_table
+    from prox_env.agents.evaluate import compare, markdown_table
     sections = compare(args.out, episodes=args.episodes, seed=args.seed)
     print(markdown_table(sections["paper"], title="Paper case (ProxOpsPaper-v0)"))
     print()
