@@ -6,6 +6,7 @@ from __future__ import annotations
 import gymnasium as gym
 
 import prox_env  # noqa: F401  (registers the ids)
+from prox_env.env_setup import fixed_case_kwargs
 
 from .config import AgentConfig
 
@@ -51,16 +52,12 @@ def make_eval_env(cfg: AgentConfig):
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
-    kwargs = {k: v for k, v in cfg.env_kwargs.items() if k in _PAPER_KWARGS}
+    kwargs = fixed_case_kwargs(cfg.env_kwargs)
     if cfg.vec_env == "native":  # VecNormalize(VecMonitor(vector env))
         venv = VecMonitor(DummyVecEnv([lambda: gym.make(cfg.eval_env_id, **kwargs)]))
     else:  # VecNormalize(DummyVecEnv/SubprocVecEnv(Monitor(env)))
         venv = DummyVecEnv([lambda: Monitor(gym.make(cfg.eval_env_id, **kwargs))])
     return _normalize(venv, cfg, training=False)
-
-
-# env_kwargs that also apply to the fixed paper env (randomisation ranges do not)
-_PAPER_KWARGS = ("control_period", "dt", "tf", "reward_weights", "keep_out_radius", "max_range")
 
 
 def _normalize(venv, cfg: AgentConfig, training: bool):

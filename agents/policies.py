@@ -19,7 +19,6 @@ import numpy as np
 
 from .config import ALGOS
 
-BASELINES = ("zero", "random", "tsmc", "avftc")
 SHIPPED_MODELS = Path(__file__).resolve().parent / "models"
 
 
@@ -105,9 +104,9 @@ class SB3Policy:
 
 def make_policy(spec: str, env, seed: int | None = None):
     """The policy named by ``spec`` for ``env`` (a single, unwrapped-accessible env)."""
+    from prox_env import baselines
     algo, _, path = spec.partition(":")
-    if algo in BASELINES and not path:
-        from prox_env import baselines
+    if algo in baselines.controller_names() and not path:
         from prox_env.policy_adapter import ControllerPolicy
         controller = baselines.make_controller(algo, env.unwrapped.scenario, seed=seed)
         return ControllerPolicy(controller, env)
@@ -115,5 +114,6 @@ def make_policy(spec: str, env, seed: int | None = None):
         path = path or SHIPPED_MODELS / algo
         model, stats = load_model(algo, path, env=env)
         return SB3Policy(model, stats, name=spec)
-    raise PolicyLoadError(f"unknown policy {spec!r}; use one of {', '.join(BASELINES)}, "
+    raise PolicyLoadError(f"unknown policy {spec!r}; use one of "
+                          f"{', '.join(baselines.controller_names())}, "
                           f"ppo, sac, ppo:PATH or sac:PATH")

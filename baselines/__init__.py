@@ -15,29 +15,16 @@ from prox_env._jit_cache import ensure_fresh_cache
 # before any kernel of this package loads from the cache: they call the env library's
 ensure_fresh_cache(Path(__file__).resolve().parent, depends_on=[_ENV_LIBRARY_DIR])
 
-from prox_env.actuators import wrench_limits
-from prox_env.config import Scenario
-
-from .avftc import AVFTC
+from .avftc import AVFTC, AVFTCGains
+from .registry import (ControllerEntry, check_scenario, controller_entry, controller_names,
+                       make_controller, register_controller, resolved_scenario_dict,
+                       resolved_settings)
+from .schedule import GammaSchedule
 from .sliding import sliding_variable
 from .trivial import RandomController, ZeroController
-from .tsmc import TSMC
+from .tsmc import TSMC, TSMCGains
 
-CONTROLLERS = ("zero", "random", "tsmc", "avftc")
-
-__all__ = ["AVFTC", "TSMC", "RandomController", "ZeroController", "CONTROLLERS",
-           "make_controller", "sliding_variable"]
-
-
-def make_controller(name: str, scenario: Scenario, seed: int | None = None):
-    """The baseline ``name`` configured from ``scenario`` (gains, model, limits)."""
-    if name == "zero":
-        return ZeroController()
-    if name == "random":
-        a = scenario.actuators
-        return RandomController(wrench_limits(a.torque_max, a.force_max), seed=seed)
-    if name == "tsmc":
-        return TSMC.from_scenario(scenario)
-    if name == "avftc":
-        return AVFTC.from_scenario(scenario)
-    raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+__all__ = ["AVFTC", "AVFTCGains", "TSMC", "TSMCGains", "GammaSchedule", "RandomController",
+           "ZeroController", "ControllerEntry", "register_controller", "controller_names",
+           "controller_entry", "make_controller", "check_scenario", "resolved_settings",
+           "resolved_scenario_dict", "sliding_variable"]

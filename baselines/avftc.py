@@ -20,15 +20,20 @@ non-finite or exceeds ``estimate_limit`` raises :class:`ControllerDiverged`.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 from numba import njit
 
 from prox_env import lie
-from prox_env.config import AVFTCGains, Scenario
+from prox_env.config import Scenario
+from prox_env.validation import Section, choice, positive, real, vector
 from prox_env.control import ControllerDiverged
 from prox_env.relative import ControlSnapshot
 
-from .sliding import sliding_variable
+from .settings import scheduled_gains
+from .sliding import R_RANGE, Vec6, sliding_variable
 
 BOUNDARY_CORLESS_LEITMANN = 0  # switch on gamma ||s|| vs eps, inner branch gamma^2 s / eps
 BOUNDARY_LITERAL = 1  # switch on ||s|| vs eps as printed, inner branch gamma s / eps
@@ -36,6 +41,62 @@ REGRESSOR_XI = 0  # Eq. 55a-b as printed: ||xi_tilde_j||
 REGRESSOR_PSI = 1  # the proof's (Eq. 58) ||psi_j||
 BOUNDARY_CODES = {"corless_leitmann": BOUNDARY_CORLESS_LEITMANN, "literal": BOUNDARY_LITERAL}
 REGRESSOR_CODES = {"xi": REGRESSOR_XI, "psi": REGRESSOR_PSI}
+#: The u_s switching laws of Eq. 64 [D5] (``AVFTCGains.boundary_layer``).
+BOUNDARY_LAYERS = tuple(BOUNDARY_CODES)
+#: The regressors of Eq. 55a-b [D6] (``AVFTCGains.adaptation_regressor``).
+ADAPTATION_REGRESSORS = tuple(REGRESSOR_CODES)
+
+
+@dataclass(frozen=True)
+class AVFTCGains(Section):
+    """Adaptive variable-structure finite-time controller, Eq. 53–55, 64 (docs/model.md §5)."""
+
+    _PATH: ClassVar[str] = "controllers.avftc"
+
+    #: Sliding-surface and sig(s)^r exponent r, 0 < r < 1 (paper 19/20).
+    r: float = 0.95
+    #: Γ = diag(gamma) of the sliding surface (1/s), 6 entries > 0; scaled by the
+    #: gamma_schedule [D11].
+    gamma: Vec6 = (0.016,) * 6
+    #: P = diag(p), linear gain of −P s, 6 entries > 0.
+    p: Vec6 = (0.016,) * 6
+    #: L = diag(l), gain of −L sig(s)^r, 6 entries > 0.
+    l: Vec6 = (1.0, 1.0, 1.0, 5.0, 5.0, 5.0)  # noqa: E741 (paper symbol)
+    #: ρ of γ_τ = ρ ĉ₁ k̂₁ ‖ψ_τ‖ and of Eq. 55c–d; the paper requires ρ > 1.
+    rho: float = 40.0
+    #: ρ₁, adaptation rate of k̂₁ (Eq. 55a), > 0.
+    rho1: float = 0.1
+    #: ρ₂, adaptation rate of k̂₂ (Eq. 55b), > 0.
+    rho2: float = 0.1
+    #: Boundary-layer width ε of u_s (Eq. 64), > 0.
+    epsilon: float = 0.98
+    #: Initial estimate k̂₁(0), > 0.
+    k1_0: float = 40.0
+    #: Initial estimate k̂₂(0), > 0.
+    k2_0: float = 50.0
+    #: Initial estimate ĉ₁(0), > 0.
+    c1_0: float = 1.5e-3
+    #: Initial estimate ĉ₂(0), > 0.
+    c2_0: float = 1.5e-5
+    #: u_s switching law [D5]: "corless_leitmann" (switch on γ‖s‖ > ε, continuous) or
+    #: "literal" (switch on ‖s‖ ≤ ε).
+    boundary_layer: str = "corless_leitmann"
+    #: Regressor of k̂̇₁, k̂̇₂ [D6]: "xi" (‖ξ̃_τ‖, ‖ξ̃_φ‖ as printed) or "psi" (‖ψ_τ‖, ‖ψ_φ‖).
+    adaptation_regressor: str = "xi"
+    #: An adaptive estimate above this (or non-finite) is reported as a failure
+    #: (ĉ̇ ∝ ĉ³ can escape in finite time; estimates are forward-Euler at the control
+    #: period [D7]), > 0.
+    estimate_limit: float = 1e12
+
+    def __post_init__(self) -> None:
+        self._norm("r", real, *R_RANGE)
+        for name in ("gamma", "p", "l"):
+            self._norm(name, vector, 6, (">", 0.0))
+        self._norm("rho", real, (">", 1.0))
+        for name in ("rho1", "rho2", "epsilon", "k1_0", "k2_0", "c1_0", "c2_0", "estimate_limit"):
+            self._norm(name, positive)
+        self._norm("boundary_layer", choice, BOUNDARY_LAYERS)
+        self._norm("adaptation_regressor", choice, ADAPTATION_REGRESSORS)
 
 
 @njit(cache=True)
@@ -78,7 +139,7 @@ class AVFTC:
     """Adaptive variable-structure finite-time controller (Eq. 53-55, 64).
 
     ``AVFTC(gains, control_period=0.1)``; the gains and the initial estimates default
-    to the paper's (:class:`prox_env.config.AVFTCGains`), any of them may be given
+    to the paper's (:class:`AVFTCGains`), any of them may be given
     as a keyword (``AVFTC(rho=20, boundary_layer="literal")``). :meth:`from_scenario`
     applies the scenario's gains, [D11] Gamma schedule and control period.
 
@@ -104,8 +165,7 @@ class AVFTC:
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, **gain_overrides) -> "AVFTC":
-        gains = dataclasses.replace(scenario.controllers.avftc,
-                                    gamma=tuple(scenario.scaled_gamma("avftc")))
+        gains = scheduled_gains(scenario, "avftc", AVFTCGains)
         return cls(gains, control_period=scenario.integration.control_period, **gain_overrides)
 
     def reset(self) -> None:
@@ -131,7 +191,7 @@ class AVFTC:
             raise ControllerDiverged(
                 f"AVFTC adaptive estimate {self.ESTIMATE_NAMES[i]} escaped at t = {t:g} s: "
                 f"{new[i]:.6g} (limit {g.estimate_limit:g}); dc/dt ~ c^3 has a finite escape "
-                f"time (SPEC §5 [D6])")
+                f"time (docs/model.md §5 [D6])")
         self.estimates = new
         return u
 

@@ -1,4 +1,4 @@
-"""Reproduce the paper's Tables 3-4 and Figs. 2-6 on the paper scenario (SPEC §6-7).
+"""Reproduce the paper's Tables 3-4 and Figs. 2-6 on the paper scenario (docs/model.md §6-7).
 
     prox-env reproduce --out results          # command line
     results = reproduce("results")            # Python; returns the results dict
@@ -138,15 +138,15 @@ def _estimate_summary(traj, limit):
     return summary, escaped
 
 
-def _run_record(spec: RunSpec, scenario, traj, error, wall_s) -> dict:
-    """The JSON record of one run (``traj`` None when the controller diverged)."""
+def _run_record(spec: RunSpec, scenario, gains, traj, error, wall_s) -> dict:
+    """The JSON record of one run (``traj`` None when the controller diverged);
+    ``gains``: the controller's (scheduled) gains."""
     tf = float(scenario.integration.tf)
     pub = published(spec.controller, tf)
-    gains = getattr(scenario.controllers, spec.controller)
     record = {
         "run": spec.run, "scenario": scenario.name, "controller": spec.controller, "tf_s": tf,
         "status": "ok" if error is None else "diverged", "error": error,
-        "gamma": [float(g) for g in scenario.scaled_gamma(spec.controller)],
+        "gamma": [float(g) for g in gains.gamma],
         "metrics": None if traj is None else {k: float(traj.metrics[k]) for k in METRIC_KEYS},
         "published": None if pub is None else dict(pub),
     }
@@ -210,7 +210,7 @@ def run_paper_cases(progress: bool = True, runs=RUNS):
             wall = time.perf_counter() - t0
             if traj is not None:
                 trajs[spec.run] = traj
-            records.append(_run_record(spec, scenario, traj, error, wall))
+            records.append(_run_record(spec, scenario, controller.gains, traj, error, wall))
     finally:
         if bar is not None:
             bar.close()
@@ -378,7 +378,7 @@ def _tables_markdown(results: dict) -> str:
     lines = [
         "<!-- written by `prox-env reproduce`; do not edit by hand -->",
         "",
-        f"Paper: {PAPER_REFERENCE}, doi:{PAPER_DOI}. Paper scenario (SPEC §6); "
+        f"Paper: {PAPER_REFERENCE}, doi:{PAPER_DOI}. Paper scenario (docs/model.md §6); "
         "ratio = reproduced / published.",
         "",
         format_tables(results, "markdown"),

@@ -6,6 +6,11 @@ import numpy as np
 from numba import njit
 
 from prox_env import lie
+from prox_env.validation import Bound
+
+#: 0 < r < 1: the range of the sliding-surface exponent of both controllers (Eq. 35).
+R_RANGE: tuple[Bound, Bound] = ((">", 0.0), ("<", 1.0))
+Vec6 = tuple[float, float, float, float, float, float]
 
 
 @njit(cache=True)

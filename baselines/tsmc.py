@@ -13,16 +13,46 @@ it, SPEC §3 [D3]) and the leader's twist and acceleration from the snapshot.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
 from prox_env import lie
-from prox_env.config import Constants, Scenario, TSMCGains
+from prox_env.config import Constants, Scenario
+from prox_env.validation import Section, positive, real, vector
 from prox_env.dynamics import gravity_inputs
 from prox_env.relative import ControlSnapshot, inverse_relative_adjoint
 
-from .sliding import sliding_variable, terminal_gain
+from .sliding import R_RANGE, Vec6, sliding_variable, terminal_gain
+from .settings import scheduled_gains
+
+
+@dataclass(frozen=True)
+class TSMCGains(Section):
+    """Terminal sliding-mode controller, Eq. 35, 37 (docs/model.md §5)."""
+
+    _PATH: ClassVar[str] = "controllers.tsmc"
+
+    #: Sliding-surface exponent r, 0 < r < 1 (paper 19/20).
+    r: float = 0.95
+    #: Γ = diag(gamma) of s = ξ̃ + Γ sig(η̃)^r (1/s), 6 entries > 0; scaled by the
+    #: gamma_schedule [D11].
+    gamma: Vec6 = (0.016,) * 6
+    #: K_H = diag(k_h), switching gain (N·m, N), 6 entries > 0.
+    k_h: Vec6 = (1.0, 1.0, 1.0, 5.0, 5.0, 5.0)
+    #: Boundary-layer width ε of sat(s, ε) (same unit as s), > 0.
+    epsilon: float = 0.98
+    #: Guard δ in |η̃_i|^(r−1) → max(|η̃_i|, δ)^(r−1), > 0 [D4].
+    delta: float = 1e-6
+
+    def __post_init__(self) -> None:
+        self._norm("r", real, *R_RANGE)
+        self._norm("gamma", vector, 6, (">", 0.0))
+        self._norm("k_h", vector, 6, (">", 0.0))
+        self._norm("epsilon", positive)
+        self._norm("delta", positive)
 
 
 @njit(cache=True)
@@ -49,7 +79,7 @@ class TSMC:
     """Terminal sliding mode controller (Eq. 37), reading the nominal model.
 
     ``TSMC(gains, inertia=..., mass=..., ...)``; the gains default to the paper's
-    (:class:`prox_env.config.TSMCGains`), and any gain may be given as a keyword,
+    (:class:`TSMCGains`), and any gain may be given as a keyword,
     e.g. ``TSMC(epsilon=0.5)``. :meth:`from_scenario` takes everything from a
     scenario: gains (with the [D11] Gamma schedule applied), the follower's
     NOMINAL inertia and mass, and the gravity model.
@@ -72,8 +102,7 @@ class TSMC:
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, **gain_overrides) -> "TSMC":
-        gains = dataclasses.replace(scenario.controllers.tsmc,
-                                    gamma=tuple(scenario.scaled_gamma("tsmc")))
+        gains = scheduled_gains(scenario, "tsmc", TSMCGains)
         f = scenario.follower
         return cls(gains, inertia=f.inertia_nominal, mass=f.mass_nominal,
                    constants=scenario.constants, j2=scenario.perturbations.j2,

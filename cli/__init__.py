@@ -14,7 +14,8 @@ import argparse
 import json
 import sys
 
-CONTROLLER_CHOICES = ("none", "zero", "random", "tsmc", "avftc")
+#: ``--controller none`` is zero control (kept as an alias of ``zero``).
+NO_CONTROLLER = "none"
 
 
 def _format_metrics(metrics: dict) -> str:
@@ -26,17 +27,16 @@ def _format_metrics(metrics: dict) -> str:
 
 def make_controller(name: str, scenario, seed: int | None = None):
     """The controller named on the command line (``none`` gives zero control)."""
-    if name in ("none", "zero"):
-        return None
     from prox_env.baselines import make_controller as make_baseline
-    return make_baseline(name, scenario, seed=seed)
+    return make_baseline("zero" if name == NO_CONTROLLER else name, scenario, seed=seed)
 
 
 def cmd_simulate(args) -> int:
+    from prox_env.baselines import check_scenario
     from prox_env.config import load_scenario
     from prox_env.sim import simulate
 
-    scenario = load_scenario(args.scenario, args.set)
+    scenario = check_scenario(load_scenario(args.scenario, args.set))
     controller = make_controller(args.controller, scenario, seed=args.seed)
     progress = None
     if args.progress:
@@ -96,13 +96,16 @@ def cmd_reproduce(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from prox_env.baselines import controller_names
     parser = argparse.ArgumentParser(prog="prox-env", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="simulate one scenario with one controller")
     sim.add_argument("--scenario", default="paper_tf600",
                      help="scenario YAML path or packaged name (default paper_tf600)")
-    sim.add_argument("--controller", default="none", choices=CONTROLLER_CHOICES)
+    sim.add_argument("--controller", default=NO_CONTROLLER,
+                     choices=(NO_CONTROLLER, *controller_names()),
+                     help="controller of the registry (none = zero control)")
     sim.add_argument("--out", help="write the time histories to this .npz file")
     sim.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     sim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

@@ -12,7 +12,7 @@ import numpy as np
 
 from prox_env.config import Scenario, load_scenario
 from prox_env.dynamics import propagate
-from prox_env.model import initial_state, pack_params
+from prox_env.episode import episode_arrays
 from prox_env.reference import propagate_ref
 from prox_env.sim import simulate
 
@@ -30,8 +30,7 @@ def bench_integrator(scenario: Scenario, *, numpy_steps: int = 300,
                      fast_steps: int = 200_000) -> dict:
     """Microseconds per RK4 step of the two-body system: plain-numpy reference vs
     the compiled kernel looped in compiled code."""
-    x0 = initial_state(scenario)
-    p = pack_params(scenario)
+    x0, p = episode_arrays(scenario)
     u = np.zeros(6)
     h = scenario.integration.dt
     propagate(x0.copy(), 0.0, h, 1, u, p)  # compile / load the cache outside the timing
@@ -122,7 +121,7 @@ def run_benchmarks(scenario_name: str = "paper_tf600") -> dict:
     figures = {}
     figures.update(bench_integrator(scenario))
     figures.update(bench_paper_run(scenario))
-    from prox_env.baselines import make_controller
+    from prox_env.baselines import make_controller  # the CLI layer may know the baselines
     for name in ("avftc", "tsmc"):
         figures.update(bench_paper_run(scenario, lambda n=name: make_controller(n, scenario),
                                        key=f"{name}_paper_run_s"))

@@ -1,19 +1,21 @@
-"""Typed, validated scenario configuration (SPEC §6).
+"""Typed, validated scenario configuration (docs/model.md §6).
 
 Every number of the paper scenario lives in one of the frozen dataclasses below;
-the defaults are the paper scenario with t_f = 600 s. Choices the paper does not
-make are tagged with their SPEC decision number **[Dn]**.
+their defaults ARE the paper scenario with t_f = 600 s (the packaged
+``configs/paper_tf600.yaml`` only names it, and the 300 s / 1800 s variants are
+written as overrides of it). Choices the paper does not make are tagged with their
+decision number **[Dn]** (docs/model.md).
 
-Construction validates: any bad value raises :class:`ConfigError` (a
-``ValueError``) whose message names the dotted field path inside a
-:class:`Scenario` (for example ``follower.mass_nominal``) and the allowed range.
-Each section class knows its own place in the scenario tree (``_PATH``), so the
-path is the same whether a section is built directly, through
-:func:`dataclasses.replace`, or by :func:`scenario_from_dict`.
-
-Values are normalised on construction: numbers become ``float``, vectors and
-matrices become tuples of floats, so instances are hashable and
+Construction validates (the toolkit of :mod:`prox_env.validation`): any bad value
+raises :class:`ConfigError` (a ``ValueError``) whose message names the dotted field
+path inside a :class:`Scenario` (for example ``follower.mass_nominal``) and the allowed
+range. Values are normalised on construction: numbers become ``float``, vectors and
+matrices tuples of floats, so instances are hashable and
 ``scenario_from_dict(s.to_dict()) == s`` holds.
+
+The ``controllers`` section holds the controllers' settings (gains, Γ schedule) as
+plain values: their schema belongs to :mod:`prox_env.baselines`, which validates them
+(``prox_env.baselines.check_scenario``); the env library itself never reads them.
 
 Loading::
 
@@ -21,17 +23,18 @@ Loading::
     s = load_scenario("configs/paper_tf600.yaml", ["tf=300", "disturbance.enabled=false"])
     s = load_scenario("paper_tf600", {"integration.tf": 300})
     s2 = apply_overrides(s, {"controllers.avftc.rho": 20})
+
+A scenario file may start from another one: ``base: paper_tf600`` (a packaged name,
+or a path relative to the file) loads that scenario's file first and merges this
+file's keys over it.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
-import numbers
 import os
 import re
-import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -40,6 +43,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 import yaml
+
+from .validation import (Bound, ConfigError, Section, Settings, allowed_keys, build_section,
+                         check_inertia, fmt, matrix3, nonzero_vector, optional_vector,
+                         positive, real, section_type, text, to_plain, type_name,
+                         unknown_key_error, vector, whole_multiple, boolean, is_sequence)
 
 __all__ = [
     "ConfigError",
@@ -54,18 +62,13 @@ __all__ = [
     "Disturbance",
     "Perturbations",
     "Integration",
-    "TSMCGains",
-    "AVFTCGains",
-    "GammaSchedule",
-    "Controllers",
     "Scenario",
-    "BOUNDARY_LAYERS",
-    "ADAPTATION_REGRESSORS",
-    "GAMMA_SCHEDULE_MODES",
     "OVERRIDE_ALIASES",
+    "BASE_KEY",
     "default_scenario",
     "scenario_from_dict",
     "load_scenario",
+    "explicit_paths",
     "apply_overrides",
     "parse_overrides",
     "dump_scenario",
@@ -74,183 +77,13 @@ __all__ = [
 ]
 
 
-class ConfigError(ValueError):
-    """Invalid scenario configuration; the message names the dotted field path."""
-
-
 class ScenarioNotFoundError(ConfigError, FileNotFoundError):
     """Neither a scenario file nor a packaged scenario name (also a FileNotFoundError)."""
 
 
-# --------------------------------------------------------------------------------------
-# Validation helpers: one per kind of check. Each takes the dotted path of the field
-# and the raw value, and returns the normalised value or raises ConfigError.
-# --------------------------------------------------------------------------------------
-
-_Bound = tuple[str, float]  # (operator, limit), operator in {">", ">=", "<", "<="}
-
-_OPS = {
-    ">": lambda x, b: x > b,
-    ">=": lambda x, b: x >= b,
-    "<": lambda x, b: x < b,
-    "<=": lambda x, b: x <= b,
-}
-
-
-def _fmt(x: float) -> str:
-    return f"{x:g}"
-
-
-def _describe_bounds(bounds: Sequence[_Bound]) -> str:
-    """Human-readable range: '> 0', 'in (0, 1)', 'in [0, 1)'."""
-    if len(bounds) == 2:
-        (lo_op, lo), (hi_op, hi) = sorted(bounds, key=lambda b: b[0][0] == "<")
-        left = "(" if lo_op == ">" else "["
-        right = ")" if hi_op == "<" else "]"
-        return f"in {left}{_fmt(lo)}, {_fmt(hi)}{right}"
-    return " and ".join(f"{op} {_fmt(b)}" for op, b in bounds)
-
-
-def _type_name(value: Any) -> str:
-    return type(value).__name__
-
-
-def _real(path: str, value: Any, *bounds: _Bound) -> float:
-    """A finite real number (bool rejected), optionally within ``bounds``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ConfigError(f"{path} must be a number, got {_type_name(value)} {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise ConfigError(f"{path} must be finite, got {x!r}")
-    if not all(_OPS[op](x, b) for op, b in bounds):
-        raise ConfigError(f"{path} must be {_describe_bounds(bounds)}, got {x!r}")
-    return x
-
-
-def _positive(path: str, value: Any) -> float:
-    return _real(path, value, (">", 0.0))
-
-
-def _bool(path: str, value: Any) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ConfigError(f"{path} must be true or false, got {_type_name(value)} {value!r}")
-    return bool(value)
-
-
-def _text(path: str, value: Any) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise ConfigError(f"{path} must be a non-empty string, got {_type_name(value)} {value!r}")
-    return value
-
-
-def _choice(path: str, value: Any, choices: Sequence[str]) -> str:
-    if not isinstance(value, str) or value not in choices:
-        allowed = ", ".join(repr(c) for c in choices)
-        raise ConfigError(f"{path} must be one of {allowed}, got {value!r}")
-    return value
-
-
-def _is_sequence(value: Any) -> bool:
-    return isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes))
-
-
-def _vector(path: str, value: Any, n: int, *bounds: _Bound) -> tuple[float, ...]:
-    """Exactly ``n`` finite reals, each within ``bounds``; returned as a tuple."""
-    if not _is_sequence(value):
-        raise ConfigError(f"{path} must be a list of {n} numbers, got {_type_name(value)} {value!r}")
-    if len(value) != n:
-        raise ConfigError(f"{path} must have exactly {n} entries, got {len(value)}")
-    return tuple(_real(f"{path}[{k}]", v, *bounds) for k, v in enumerate(value))
-
-
-def _nonzero_vector(path: str, value: Any, n: int) -> tuple[float, ...]:
-    vec = _vector(path, value, n)
-    if not any(vec):
-        raise ConfigError(f"{path} must be a nonzero vector, got {list(vec)}")
-    return vec
-
-
-def _optional_vector(path: str, value: Any, n: int, none_word: str) -> tuple[float, ...] | None:
-    """``None`` (or the string ``none_word``) or a vector of ``n`` reals."""
-    if value is None or (isinstance(value, str) and value == none_word):
-        return None
-    if isinstance(value, str):
-        raise ConfigError(f"{path} must be {none_word!r} or a list of {n} numbers, got {value!r}")
-    return _vector(path, value, n)
-
-
-def _matrix3(path: str, value: Any, *bounds: _Bound) -> tuple[tuple[float, ...], ...]:
-    """A 3x3 matrix of finite reals (nested lists), returned as a tuple of row tuples."""
-    if not _is_sequence(value) or len(value) != 3 or not all(_is_sequence(row) for row in value):
-        raise ConfigError(f"{path} must be a 3x3 matrix (3 lists of 3 numbers), got {value!r}")
-    return tuple(_vector(f"{path}[{i}]", row, 3, *bounds) for i, row in enumerate(value))
-
-
-def _check_inertia(path: str, matrix: Any, what: str = "") -> None:
-    """Symmetric, positive definite, principal moments obey the triangle inequality."""
-    J = np.asarray(matrix, dtype=float)
-    scale = float(np.max(np.abs(J)))
-    label = f"{path}{what}"
-    if not np.allclose(J, J.T, rtol=0.0, atol=1e-12 * scale):
-        raise ConfigError(f"{label} must be symmetric, got {J.tolist()}")
-    eig = np.linalg.eigvalsh(0.5 * (J + J.T))
-    if eig[0] <= 0.0:
-        raise ConfigError(
-            f"{label} must be positive definite (all principal moments > 0), "
-            f"got principal moments {eig.tolist()}"
-        )
-    total = float(np.sum(eig))
-    for lam in eig:
-        if lam > (total - lam) * (1.0 + 1e-12):
-            raise ConfigError(
-                f"{label} violates the triangle inequality of principal moments "
-                f"(each must be <= the sum of the other two), got principal moments {eig.tolist()}"
-            )
-
-
-def _whole_multiple(path: str, value: float, base: float, base_path: str, rtol: float = 1e-9) -> int:
-    """``value`` must equal k * base for an integer k >= 1 (relative tolerance rtol)."""
-    k = round(value / base)
-    if k < 1 or abs(value - k * base) > rtol * abs(value):
-        raise ConfigError(
-            f"{path} must be a whole multiple (>= 1) of {base_path} = {_fmt(base)} "
-            f"within {rtol:g} relative, got {_fmt(value)} ({value / base:.12g} x {base_path})"
-        )
-    return int(k)
-
-
-class _Section:
-    """Mixin for the config dataclasses: path-aware normalisation of fields."""
-
-    _PATH: ClassVar[str] = ""
-
-    def _path(self, name: str) -> str:
-        return f"{self._PATH}.{name}" if self._PATH else name
-
-    def _norm(self, name: str, check: Any, *args: Any) -> None:
-        """Replace field ``name`` by ``check(path, value, *args)`` (frozen-safe)."""
-        object.__setattr__(self, name, check(self._path(name), getattr(self, name), *args))
-
-    def _norm_sections(self) -> None:
-        """Nested section fields must hold an instance of their section class."""
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
-            cls = _section_type(type(self), f.name)
-            if cls is not None and not isinstance(getattr(self, f.name), cls):
-                value = getattr(self, f.name)
-                raise ConfigError(
-                    f"{self._path(f.name)} must be a {cls.__name__}, got {_type_name(value)} {value!r}"
-                )
-
-
-_GT0: _Bound = (">", 0.0)
-_R_RANGE: tuple[_Bound, _Bound] = ((">", 0.0), ("<", 1.0))
-
-BOUNDARY_LAYERS = ("corless_leitmann", "literal")
-ADAPTATION_REGRESSORS = ("xi", "psi")
-GAMMA_SCHEDULE_MODES = ("inverse_tf", "fixed")
+_GT0: Bound = (">", 0.0)
 
 Vec3 = tuple[float, float, float]
-Vec6 = tuple[float, float, float, float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
 
@@ -260,8 +93,8 @@ Mat3 = tuple[Vec3, Vec3, Vec3]
 
 
 @dataclass(frozen=True)
-class Constants(_Section):
-    """Physical constants (SPEC §1) [D1]; a scenario may override them."""
+class Constants(Section):
+    """Physical constants (docs/model.md §1) [D1]; a scenario may override them."""
 
     _PATH: ClassVar[str] = "constants"
 
@@ -273,14 +106,14 @@ class Constants(_Section):
     r_earth: float = 6378000.0
 
     def __post_init__(self) -> None:
-        self._norm("mu", _positive)
-        self._norm("j2", _real, (">=", 0.0))
-        self._norm("r_earth", _positive)
+        self._norm("mu", positive)
+        self._norm("j2", real, (">=", 0.0))
+        self._norm("r_earth", positive)
 
 
 @dataclass(frozen=True)
-class OrbitElements(_Section):
-    """Classical orbital elements of the leader at t = 0 (SPEC §6, Table 1; Molniya)."""
+class OrbitElements(Section):
+    """Classical orbital elements of the leader at t = 0 (docs/model.md §6, Table 1; Molniya)."""
 
     _PATH: ClassVar[str] = "leader.orbit"
 
@@ -298,12 +131,12 @@ class OrbitElements(_Section):
     nu_deg: float = 150.0
 
     def __post_init__(self) -> None:
-        self._norm("a", _positive)
-        self._norm("e", _real, (">=", 0.0), ("<", 1.0))
-        self._norm("i_deg", _real, (">=", 0.0), ("<=", 180.0))
-        self._norm("raan_deg", _real)
-        self._norm("argp_deg", _real)
-        self._norm("nu_deg", _real)
+        self._norm("a", positive)
+        self._norm("e", real, (">=", 0.0), ("<", 1.0))
+        self._norm("i_deg", real, (">=", 0.0), ("<=", 180.0))
+        self._norm("raan_deg", real)
+        self._norm("argp_deg", real)
+        self._norm("nu_deg", real)
 
     @property
     def perigee_radius(self) -> float:
@@ -312,8 +145,8 @@ class OrbitElements(_Section):
 
 
 @dataclass(frozen=True)
-class Leader(_Section):
-    """The leader (uncontrolled, undisturbed) spacecraft (SPEC §6)."""
+class Leader(Section):
+    """The leader (uncontrolled, undisturbed) spacecraft (docs/model.md §6)."""
 
     _PATH: ClassVar[str] = "leader"
 
@@ -328,20 +161,20 @@ class Leader(_Section):
     #: Initial angular velocity Ω⁰(0) (rad/s, leader body axes), or None == "auto":
     #: Ω⁰(0) = −Q(0) ω̃(0) so that the follower starts non-rotating, Ω(0) = 0 [D8].
     #: In YAML: ``auto`` or a list of 3 numbers.
-    angular_velocity: Vec3 | None = None
+    angular_velocity: Vec3 | None = field(default=None, metadata={"none_as": "auto"})
 
     def __post_init__(self) -> None:
         self._norm_sections()
-        self._norm("mass", _positive)
-        self._norm("inertia", _matrix3)
-        _check_inertia(self._path("inertia"), self.inertia)
-        self._norm("attitude_rotvec", _vector, 3)
-        self._norm("angular_velocity", _optional_vector, 3, "auto")
+        self._norm("mass", positive)
+        self._norm("inertia", matrix3)
+        check_inertia(self._path("inertia"), self.inertia)
+        self._norm("attitude_rotvec", vector, 3)
+        self._norm("angular_velocity", optional_vector, 3, "auto")
 
 
 @dataclass(frozen=True)
-class Follower(_Section):
-    """The controlled follower: nominal model and the true plant (SPEC §3, §6)."""
+class Follower(Section):
+    """The controlled follower: nominal model and the true plant (docs/model.md §3, §6)."""
 
     _PATH: ClassVar[str] = "follower"
 
@@ -356,19 +189,19 @@ class Follower(_Section):
     mass_factor: float = 1.1
 
     def __post_init__(self) -> None:
-        self._norm("mass_nominal", _positive)
-        self._norm("inertia_nominal", _matrix3)
-        _check_inertia(self._path("inertia_nominal"), self.inertia_nominal)
-        if _is_sequence(self.inertia_factor):
-            self._norm("inertia_factor", _matrix3, _GT0)
+        self._norm("mass_nominal", positive)
+        self._norm("inertia_nominal", matrix3)
+        check_inertia(self._path("inertia_nominal"), self.inertia_nominal)
+        if is_sequence(self.inertia_factor):
+            self._norm("inertia_factor", matrix3, _GT0)
         else:
-            self._norm("inertia_factor", _positive)
-        _check_inertia(
+            self._norm("inertia_factor", positive)
+        check_inertia(
             self._path("inertia_factor"),
             self.inertia_true,
             " (true inertia = inertia_factor * inertia_nominal)",
         )
-        self._norm("mass_factor", _positive)
+        self._norm("mass_factor", positive)
 
     @property
     def inertia_true(self) -> np.ndarray:
@@ -382,8 +215,8 @@ class Follower(_Section):
 
 
 @dataclass(frozen=True)
-class InitialRelative(_Section):
-    """Initial follower state relative to the leader (SPEC §6, Table 2)."""
+class InitialRelative(Section):
+    """Initial follower state relative to the leader (docs/model.md §6, Table 2)."""
 
     _PATH: ClassVar[str] = "initial_relative"
 
@@ -399,27 +232,16 @@ class InitialRelative(_Section):
     angular_velocity: Vec3 = (3.105e-3, 1.397e-3, 1.891e-3)
 
     def __post_init__(self) -> None:
-        self._norm("position", _vector, 3)
-        self._norm("attitude_angle_deg", _real, (">=", 0.0), ("<=", 180.0))
-        self._norm("attitude_axis", _nonzero_vector, 3)
-        self._norm("velocity", _vector, 3)
-        self._norm("angular_velocity", _vector, 3)
-
-    @property
-    def attitude_axis_unit(self) -> np.ndarray:
-        """Unit axis of Q(0)."""
-        axis = np.asarray(self.attitude_axis, dtype=float)
-        return axis / np.linalg.norm(axis)
-
-    @property
-    def attitude_rotvec(self) -> np.ndarray:
-        """Rotation vector Θ of Q(0) = exp([Θ]×) (rad): angle * unit axis."""
-        return math.radians(self.attitude_angle_deg) * self.attitude_axis_unit
+        self._norm("position", vector, 3)
+        self._norm("attitude_angle_deg", real, (">=", 0.0), ("<=", 180.0))
+        self._norm("attitude_axis", nonzero_vector, 3)
+        self._norm("velocity", vector, 3)
+        self._norm("angular_velocity", vector, 3)
 
 
 @dataclass(frozen=True)
-class Target(_Section):
-    """Desired relative configuration h_f = [[I, p_f], [0, 1]] (SPEC §4)."""
+class Target(Section):
+    """Desired relative configuration h_f = [[I, p_f], [0, 1]] (docs/model.md §4)."""
 
     _PATH: ClassVar[str] = "target"
 
@@ -427,11 +249,11 @@ class Target(_Section):
     position: Vec3 = (0.0, 5.0, 0.0)
 
     def __post_init__(self) -> None:
-        self._norm("position", _vector, 3)
+        self._norm("position", vector, 3)
 
 
 @dataclass(frozen=True)
-class Actuators(_Section):
+class Actuators(Section):
     """Per-axis actuator saturation limits, sat(u_c) component-wise (Eq. 44)."""
 
     _PATH: ClassVar[str] = "actuators"
@@ -442,12 +264,12 @@ class Actuators(_Section):
     force_max: float = 5.67
 
     def __post_init__(self) -> None:
-        self._norm("torque_max", _positive)
-        self._norm("force_max", _positive)
+        self._norm("torque_max", positive)
+        self._norm("force_max", positive)
 
 
 @dataclass(frozen=True)
-class Disturbance(_Section):
+class Disturbance(Section):
     """External disturbance wrench on the follower, Eq. 68–69 [D2]."""
 
     _PATH: ClassVar[str] = "disturbance"
@@ -460,14 +282,14 @@ class Disturbance(_Section):
     phase: float = 0.0
 
     def __post_init__(self) -> None:
-        self._norm("enabled", _bool)
-        self._norm("scale", _real, (">=", 0.0))
-        self._norm("phase", _real)
+        self._norm("enabled", boolean)
+        self._norm("scale", real, (">=", 0.0))
+        self._norm("phase", real)
 
 
 @dataclass(frozen=True)
-class Perturbations(_Section):
-    """Which orbital perturbations the truth model includes (SPEC §3)."""
+class Perturbations(Section):
+    """Which orbital perturbations the truth model includes (docs/model.md §3)."""
 
     _PATH: ClassVar[str] = "perturbations"
 
@@ -478,13 +300,13 @@ class Perturbations(_Section):
     gravity_gradient: bool = True
 
     def __post_init__(self) -> None:
-        self._norm("j2", _bool)
-        self._norm("gravity_gradient", _bool)
+        self._norm("j2", boolean)
+        self._norm("gravity_gradient", boolean)
 
 
 @dataclass(frozen=True)
-class Integration(_Section):
-    """Fixed-step RK4 integration and zero-order-hold control timing (SPEC §3)."""
+class Integration(Section):
+    """Fixed-step RK4 integration and zero-order-hold control timing (docs/model.md §3)."""
 
     _PATH: ClassVar[str] = "integration"
 
@@ -496,11 +318,11 @@ class Integration(_Section):
     tf: float = 600.0
 
     def __post_init__(self) -> None:
-        self._norm("dt", _positive)
-        self._norm("control_period", _positive)
-        self._norm("tf", _positive)
-        _whole_multiple(self._path("control_period"), self.control_period, self.dt, self._path("dt"))
-        _whole_multiple(self._path("tf"), self.tf, self.control_period, self._path("control_period"))
+        self._norm("dt", positive)
+        self._norm("control_period", positive)
+        self._norm("tf", positive)
+        whole_multiple(self._path("control_period"), self.control_period, self.dt, self._path("dt"))
+        whole_multiple(self._path("tf"), self.tf, self.control_period, self._path("control_period"))
 
     @property
     def steps_per_control(self) -> int:
@@ -519,135 +341,8 @@ class Integration(_Section):
 
 
 @dataclass(frozen=True)
-class TSMCGains(_Section):
-    """Terminal sliding-mode controller, Eq. 35, 37 (SPEC §5)."""
-
-    _PATH: ClassVar[str] = "controllers.tsmc"
-
-    #: Sliding-surface exponent r, 0 < r < 1 (paper 19/20).
-    r: float = 0.95
-    #: Γ = diag(gamma) of s = ξ̃ + Γ sig(η̃)^r (1/s), 6 entries > 0; scaled by the
-    #: gamma_schedule [D11].
-    gamma: Vec6 = (0.016,) * 6
-    #: K_H = diag(k_h), switching gain (N·m, N), 6 entries > 0.
-    k_h: Vec6 = (1.0, 1.0, 1.0, 5.0, 5.0, 5.0)
-    #: Boundary-layer width ε of sat(s, ε) (same unit as s), > 0.
-    epsilon: float = 0.98
-    #: Guard δ in |η̃_i|^(r−1) → max(|η̃_i|, δ)^(r−1), > 0 [D4].
-    delta: float = 1e-6
-
-    def __post_init__(self) -> None:
-        self._norm("r", _real, *_R_RANGE)
-        self._norm("gamma", _vector, 6, _GT0)
-        self._norm("k_h", _vector, 6, _GT0)
-        self._norm("epsilon", _positive)
-        self._norm("delta", _positive)
-
-
-@dataclass(frozen=True)
-class AVFTCGains(_Section):
-    """Adaptive variable-structure finite-time controller, Eq. 53–55, 64 (SPEC §5)."""
-
-    _PATH: ClassVar[str] = "controllers.avftc"
-
-    #: Sliding-surface and sig(s)^r exponent r, 0 < r < 1 (paper 19/20).
-    r: float = 0.95
-    #: Γ = diag(gamma) of the sliding surface (1/s), 6 entries > 0; scaled by the
-    #: gamma_schedule [D11].
-    gamma: Vec6 = (0.016,) * 6
-    #: P = diag(p), linear gain of −P s, 6 entries > 0.
-    p: Vec6 = (0.016,) * 6
-    #: L = diag(l), gain of −L sig(s)^r, 6 entries > 0.
-    l: Vec6 = (1.0, 1.0, 1.0, 5.0, 5.0, 5.0)  # noqa: E741 (paper symbol)
-    #: ρ of γ_τ = ρ ĉ₁ k̂₁ ‖ψ_τ‖ and of Eq. 55c–d; the paper requires ρ > 1.
-    rho: float = 40.0
-    #: ρ₁, adaptation rate of k̂₁ (Eq. 55a), > 0.
-    rho1: float = 0.1
-    #: ρ₂, adaptation rate of k̂₂ (Eq. 55b), > 0.
-    rho2: float = 0.1
-    #: Boundary-layer width ε of u_s (Eq. 64), > 0.
-    epsilon: float = 0.98
-    #: Initial estimate k̂₁(0), > 0.
-    k1_0: float = 40.0
-    #: Initial estimate k̂₂(0), > 0.
-    k2_0: float = 50.0
-    #: Initial estimate ĉ₁(0), > 0.
-    c1_0: float = 1.5e-3
-    #: Initial estimate ĉ₂(0), > 0.
-    c2_0: float = 1.5e-5
-    #: u_s switching law [D5]: "corless_leitmann" (switch on γ‖s‖ > ε, continuous) or
-    #: "literal" (switch on ‖s‖ ≤ ε).
-    boundary_layer: str = "corless_leitmann"
-    #: Regressor of k̂̇₁, k̂̇₂ [D6]: "xi" (‖ξ̃_τ‖, ‖ξ̃_φ‖ as printed) or "psi" (‖ψ_τ‖, ‖ψ_φ‖).
-    adaptation_regressor: str = "xi"
-    #: An adaptive estimate above this (or non-finite) is reported as a failure
-    #: (ĉ̇ ∝ ĉ³ can escape in finite time; estimates are forward-Euler at the control
-    #: period [D7]), > 0.
-    estimate_limit: float = 1e12
-
-    def __post_init__(self) -> None:
-        self._norm("r", _real, *_R_RANGE)
-        for name in ("gamma", "p", "l"):
-            self._norm(name, _vector, 6, _GT0)
-        self._norm("rho", _real, (">", 1.0))
-        for name in ("rho1", "rho2", "epsilon", "k1_0", "k2_0", "c1_0", "c2_0", "estimate_limit"):
-            self._norm(name, _positive)
-        self._norm("boundary_layer", _choice, BOUNDARY_LAYERS)
-        self._norm("adaptation_regressor", _choice, ADAPTATION_REGRESSORS)
-
-
-@dataclass(frozen=True)
-class GammaSchedule(_Section):
-    """How the scheduled flight time t_f enters Γ (Table 4) [D11]."""
-
-    _PATH: ClassVar[str] = "controllers.gamma_schedule"
-
-    #: "inverse_tf": Γ := Γ · t_ref / t_f; "fixed": Γ as given [D11]. P, L, K_H never scale.
-    mode: str = "inverse_tf"
-    #: Reference flight time t_ref (s) at which the configured Γ applies, > 0.
-    t_ref: float = 600.0
-
-    def __post_init__(self) -> None:
-        self._norm("mode", _choice, GAMMA_SCHEDULE_MODES)
-        self._norm("t_ref", _positive)
-
-
-@dataclass(frozen=True)
-class Controllers(_Section):
-    """Gains of both controllers and the Γ schedule."""
-
-    _PATH: ClassVar[str] = "controllers"
-
-    #: TSMC gains (Eq. 37).
-    tsmc: TSMCGains = field(default_factory=TSMCGains)
-    #: AVFTC gains (Eq. 53–55, 64).
-    avftc: AVFTCGains = field(default_factory=AVFTCGains)
-    #: Γ schedule over t_f [D11].
-    gamma_schedule: GammaSchedule = field(default_factory=GammaSchedule)
-
-    def __post_init__(self) -> None:
-        self._norm_sections()
-
-    def gamma_scale(self, tf: float) -> float:
-        """Factor applied to Γ for flight time ``tf`` (s): t_ref / tf ("inverse_tf") or 1 ("fixed")."""
-        tf = _positive("tf", tf)
-        if self.gamma_schedule.mode == "fixed":
-            return 1.0
-        return self.gamma_schedule.t_ref / tf
-
-    def scaled_gamma(self, gamma: Sequence[float], tf: float) -> np.ndarray:
-        """Γ after the schedule [D11]: ``np.asarray(gamma) * gamma_scale(tf)``, shape (6,).
-
-        ``gamma`` is a controller's configured Γ diagonal (``self.tsmc.gamma`` or
-        ``self.avftc.gamma``), ``tf`` the scheduled flight time (s). With the default
-        "inverse_tf" mode and t_ref = 600 s, t_f = 300 s doubles Γ and 1800 s divides it by 3.
-        """
-        return np.asarray(gamma, dtype=float) * self.gamma_scale(tf)
-
-
-@dataclass(frozen=True)
-class Scenario(_Section):
-    """A complete scenario: physics, initial conditions, timing and controller gains."""
+class Scenario(Section):
+    """A complete scenario: physics, initial conditions, timing and controller settings."""
 
     _PATH: ClassVar[str] = ""
 
@@ -671,34 +366,30 @@ class Scenario(_Section):
     perturbations: Perturbations = field(default_factory=Perturbations)
     #: RK4 / control timing and t_f.
     integration: Integration = field(default_factory=Integration)
-    #: Controller gains and Γ schedule.
-    controllers: Controllers = field(default_factory=Controllers)
+    #: Controller settings by name (``tsmc``, ``avftc``, ``gamma_schedule``): plain values
+    #: over each controller's own defaults, validated by :mod:`prox_env.baselines`
+    #: [D4-D7, D11]. Empty: every controller at its paper gains.
+    controllers: Settings = field(default_factory=Settings)
 
     def __post_init__(self) -> None:
-        self._norm("name", _text)
+        self._norm("name", text)
         self._norm_sections()
+        if not isinstance(self.controllers, Settings):
+            if not isinstance(self.controllers, Mapping):
+                raise ConfigError(f"controllers must be a mapping of controller settings, "
+                                  f"got {type_name(self.controllers)} {self.controllers!r}")
+            object.__setattr__(self, "controllers", Settings(self.controllers, "controllers"))
+        for key, value in self.controllers.items():
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"controllers.{key} must be a mapping of settings, "
+                                  f"got {type_name(value)} {value!r}")
         rp = self.leader.orbit.perigee_radius
         if rp <= self.constants.r_earth:
             raise ConfigError(
-                f"leader.orbit: perigee radius a(1-e) = {_fmt(rp)} m must be > "
-                f"constants.r_earth = {_fmt(self.constants.r_earth)} m "
-                f"(a = {_fmt(self.leader.orbit.a)}, e = {_fmt(self.leader.orbit.e)})"
+                f"leader.orbit: perigee radius a(1-e) = {fmt(rp)} m must be > "
+                f"constants.r_earth = {fmt(self.constants.r_earth)} m "
+                f"(a = {fmt(self.leader.orbit.a)}, e = {fmt(self.leader.orbit.e)})"
             )
-
-    # --- derived quantities -----------------------------------------------------------
-
-    @property
-    def leader_angular_velocity(self) -> np.ndarray:
-        """Resolved Ω⁰(0) (rad/s, leader axes) [D8]: the configured value, or for "auto"
-        −Q(0) ω̃(0) = −initial_relative.angular_velocity, so that Ω(0) = 0."""
-        if self.leader.angular_velocity is None:
-            return -np.asarray(self.initial_relative.angular_velocity, dtype=float)
-        return np.asarray(self.leader.angular_velocity, dtype=float)
-
-    def scaled_gamma(self, controller: str) -> np.ndarray:
-        """Scheduled Γ of ``controller`` ("tsmc" or "avftc") for this scenario's t_f [D11]."""
-        gains = getattr(self.controllers, _choice("controller", controller, ("tsmc", "avftc")))
-        return self.controllers.scaled_gamma(gains.gamma, self.integration.tf)
 
     # --- serialisation ----------------------------------------------------------------
 
@@ -708,7 +399,7 @@ class Scenario(_Section):
         ``leader.angular_velocity`` None is written as "auto".
         ``scenario_from_dict(s.to_dict()) == s``.
         """
-        return _to_plain(self)
+        return to_plain(self)
 
     def to_yaml(self) -> str:
         """YAML text of :meth:`to_dict` (no comments)."""
@@ -720,64 +411,17 @@ class Scenario(_Section):
 # --------------------------------------------------------------------------------------
 
 
-@functools.lru_cache(maxsize=None)
-def _section_type(cls: type, name: str) -> type | None:
-    """The section dataclass held by field ``name`` of ``cls``, or None for a leaf."""
-    hint = typing.get_type_hints(cls)[name]
-    return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
-
-
-def _to_plain(obj: Any) -> Any:
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        out: dict[str, Any] = {}
-        for f in dataclasses.fields(obj):
-            value = getattr(obj, f.name)
-            if isinstance(obj, Leader) and f.name == "angular_velocity" and value is None:
-                value = "auto"
-            out[f.name] = _to_plain(value)
-        return out
-    if isinstance(obj, (tuple, list)):
-        return [_to_plain(v) for v in obj]
-    return obj
-
-
-def _allowed_keys(cls: type) -> list[str]:
-    return [f.name for f in dataclasses.fields(cls)]
-
-
-def _unknown_key_error(cls: type, prefix: str, key: Any) -> ConfigError:
-    where = f"under '{prefix}'" if prefix else "at top level"
-    full = f"{prefix}.{key}" if prefix else str(key)
-    return ConfigError(f"unknown key '{full}' (allowed keys {where}: {', '.join(_allowed_keys(cls))})")
-
-
-def _build(cls: type, data: Any, prefix: str) -> Any:
-    if isinstance(data, cls):
-        return data
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{prefix or 'scenario'} must be a mapping, got {_type_name(data)} {data!r}")
-    names = set(_allowed_keys(cls))
-    kwargs: dict[str, Any] = {}
-    for key, value in data.items():
-        if key not in names:
-            raise _unknown_key_error(cls, prefix, key)
-        path = f"{prefix}.{key}" if prefix else key
-        sub = _section_type(cls, key)
-        kwargs[key] = _build(sub, value, path) if sub is not None else value
-    return cls(**kwargs)
-
-
 def scenario_from_dict(d: Mapping[str, Any]) -> Scenario:
     """Build and validate a :class:`Scenario` from a (possibly partial) nested dict.
 
     Missing keys take the paper defaults; unknown keys, wrong types and out-of-range
     values raise :class:`ConfigError` naming the dotted path.
     """
-    return _build(Scenario, d, "")
+    return build_section(Scenario, d, "", what="scenario")
 
 
 def default_scenario() -> Scenario:
-    """The paper scenario, t_f = 600 s (SPEC §6)."""
+    """The paper scenario, t_f = 600 s (docs/model.md §6)."""
     return Scenario()
 
 
@@ -787,12 +431,28 @@ def default_scenario() -> Scenario:
 
 
 class _Loader(yaml.SafeLoader):
-    """yaml.SafeLoader that also reads '1e-6' / '3.9860044e14' as floats.
+    """yaml.SafeLoader that also reads '1e-6' / '3.9860044e14' as floats, and refuses
+    a key given twice in one mapping (PyYAML keeps the last one silently).
 
     PyYAML implements YAML 1.1, where a float needs a '.' and a signed exponent, so
-    plain ``yaml.safe_load("1e-6")`` is the *string* "1e-6". The packaged files are
+    plain ``yaml.safe_load("1e-6")`` is the *string* "1e-6". Packaged files are
     written in the portable form (``1.0e-06``) so either loader reads them the same.
     """
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+            except TypeError:  # an unhashable key: the base class reports it
+                break
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark,
+                    f"found duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.add_implicit_resolver(
@@ -810,7 +470,8 @@ _Loader.add_implicit_resolver(
 
 
 def safe_load_yaml(text: str) -> Any:
-    """``yaml.safe_load`` with YAML-1.2-style floats (``1e-6`` is a number)."""
+    """``yaml.safe_load`` with YAML-1.2-style floats (``1e-6`` is a number) and no
+    duplicate keys."""
     return yaml.load(text, Loader=_Loader)  # noqa: S506 (SafeLoader subclass)
 
 
@@ -839,7 +500,8 @@ def parse_overrides(overrides: Mapping[str, Any] | Sequence[str] | None) -> dict
 
     Accepts a mapping ``{"integration.tf": 300}`` or CLI-style strings
     ``["integration.tf=300", "disturbance.enabled=false"]`` whose values are parsed as
-    YAML (:func:`safe_load_yaml`). Paths are checked against the scenario structure.
+    YAML (:func:`safe_load_yaml`). Paths are checked against the scenario structure
+    (below ``controllers`` any path is accepted; the baselines check it).
     """
     if overrides is None:
         return {}
@@ -848,15 +510,15 @@ def parse_overrides(overrides: Mapping[str, Any] | Sequence[str] | None) -> dict
         items = list(overrides.items())
     elif isinstance(overrides, (str, bytes)) or not isinstance(overrides, Sequence):
         raise ConfigError(
-            f"overrides must be a mapping or a list of 'key=value' strings, got {_type_name(overrides)}"
+            f"overrides must be a mapping or a list of 'key=value' strings, got {type_name(overrides)}"
         )
     else:
         for item in overrides:
             if not isinstance(item, str) or "=" not in item:
                 raise ConfigError(f"override {item!r} must be a 'dotted.key=value' string")
-            key, text = item.split("=", 1)
+            key, text_value = item.split("=", 1)
             try:
-                value = safe_load_yaml(text)
+                value = safe_load_yaml(text_value)
             except yaml.YAMLError as exc:
                 raise ConfigError(f"override {item!r}: value is not valid YAML ({exc})") from None
             items.append((key.strip(), value))
@@ -875,19 +537,31 @@ def _check_override_path(path: str) -> None:
     done: list[str] = []
     for part in path.split("."):
         prefix = ".".join(done)
+        if not part:
+            raise ConfigError(f"override path '{path}' has an empty component")
+        if cls is Settings:  # a free-form section (controllers): the baselines check it
+            return
         if cls is None:
             raise ConfigError(f"unknown override path '{path}': '{prefix}' is a value, not a section")
-        if part not in _allowed_keys(cls):
-            raise ConfigError(f"unknown override path '{path}': {_unknown_key_error(cls, prefix, part)}")
-        cls = _section_type(cls, part)
+        if part not in allowed_keys(cls):
+            raise ConfigError(f"unknown override path '{path}': {unknown_key_error(cls, prefix, part)}")
+        sub = section_type(cls, part)
+        if sub is None and _is_settings_field(cls, part):
+            sub = Settings
+        cls = sub
         done.append(part)
 
 
-def _deep_merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+def _is_settings_field(cls: type, name: str) -> bool:
+    return any(f.name == name and f.default_factory is Settings  # type: ignore[comparison-overlap]
+               for f in dataclasses.fields(cls))
+
+
+def _deep_merge(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
     out = dict(base)
     for key, value in update.items():
         if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = _deep_merge(dict(out[key]), value)
+            out[key] = _deep_merge(out[key], value)
         else:
             out[key] = value
     return out
@@ -904,7 +578,7 @@ def _apply_to_dict(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dic
             node[part] = child
             node = child
         if isinstance(value, Mapping) and isinstance(node.get(leaf), Mapping):
-            node[leaf] = _deep_merge(dict(node[leaf]), value)  # section override merges
+            node[leaf] = _deep_merge(node[leaf], value)  # section override merges
         else:
             node[leaf] = value
     return result
@@ -920,7 +594,7 @@ def apply_overrides(
     """
     base = scenario.to_dict() if isinstance(scenario, Scenario) else scenario
     if not isinstance(base, Mapping):
-        raise ConfigError(f"scenario must be a mapping, got {_type_name(base)}")
+        raise ConfigError(f"scenario must be a mapping, got {type_name(base)}")
     return scenario_from_dict(_apply_to_dict(base, parse_overrides(overrides)))
 
 
@@ -928,31 +602,88 @@ def apply_overrides(
 # Files
 # --------------------------------------------------------------------------------------
 
+#: Top-level key of a scenario file naming the scenario it starts from.
+BASE_KEY = "base"
+
 
 def packaged_scenarios() -> list[str]:
     """Names of the packaged scenario files (``configs/`` of the repository, installed
     as ``prox_env.configs``)."""
     root = resources.files("prox_env.configs")
-    if not root.is_dir():
-        return []
-    return sorted(p.name[: -len(".yaml")] for p in root.iterdir() if p.name.endswith(".yaml"))
+    return sorted(p.name[: -len(".yaml")] for p in root.iterdir()
+                  if p.name.endswith(".yaml") and p.is_file())
 
 
-def _read_scenario_text(path_or_name: str | os.PathLike[str]) -> tuple[str, str]:
-    """(text, source description) for a file path or a packaged scenario name."""
+def _read_scenario_text(path_or_name: str | os.PathLike[str]) -> tuple[str, str, Path | None]:
+    """(text, source description, directory for relative bases or None) of a file path
+    or a packaged scenario name."""
     path = Path(path_or_name)
     if path.is_file():
-        return path.read_text(encoding="utf-8"), str(path)
+        return _read_text(path, str(path)), str(path), path.resolve().parent
     name = os.fspath(path_or_name)
     stem = name[: -len(".yaml")] if name.endswith(".yaml") else name
     if stem and "/" not in stem and os.sep not in stem:
         packaged = resources.files("prox_env.configs") / f"{stem}.yaml"
         if packaged.is_file():
-            return packaged.read_text(encoding="utf-8"), f"configs/{stem}.yaml"
+            return _read_text(packaged, f"configs/{stem}.yaml"), f"configs/{stem}.yaml", None
     raise ScenarioNotFoundError(
         f"scenario {name!r} not found: no such file, and not a packaged scenario name "
         f"(packaged: {', '.join(packaged_scenarios()) or 'none'})"
     )
+
+
+def _read_text(path, source: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{source}: not a UTF-8 text file ({exc.reason} at byte "
+                          f"{exc.start})") from None
+    except OSError as exc:
+        raise ConfigError(f"{source}: cannot be read ({exc.strerror})") from None
+
+
+def _scenario_data(path_or_name, _chain: tuple[str, ...] = ()) -> tuple[dict[str, Any], str]:
+    """(merged mapping, source) of a scenario file, its ``base`` chain resolved."""
+    text_data, source, folder = _read_scenario_text(path_or_name)
+    if source in _chain:
+        raise ConfigError(f"{source}: '{BASE_KEY}' chain loops ({' -> '.join(_chain + (source,))})")
+    try:
+        data = safe_load_yaml(text_data)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: invalid YAML: {' '.join(str(exc).split())}") from None
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{source}: a scenario file must hold a mapping, got {type_name(data)}")
+    data = dict(data)
+    base = data.pop(BASE_KEY, None)
+    if base is None:
+        return data, source
+    if not isinstance(base, str) or not base:
+        raise ConfigError(f"{source}: '{BASE_KEY}' must name a scenario (a packaged name or a "
+                          f"path), got {base!r}")
+    if folder is not None and (folder / base).is_file():
+        base = str(folder / base)
+    base_data, _ = _scenario_data(base, _chain + (source,))
+    return _deep_merge(base_data, data), source
+
+
+def _leaf_paths(data: Mapping[str, Any], prefix: str = "") -> set[str]:
+    out: set[str] = set()
+    for key, value in data.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        out |= _leaf_paths(value, path) if isinstance(value, Mapping) and value else {path}
+    return out
+
+
+def explicit_paths(path_or_name: str | os.PathLike[str],
+                   overrides: Mapping[str, Any] | Sequence[str] | None = None) -> frozenset[str]:
+    """The dotted leaf paths a scenario file (with its ``base`` chain) and ``overrides``
+    set explicitly; every other field is at its schema default. The env uses it so that a
+    keyword left at its default never overrides what a scenario file says."""
+    data, _ = _scenario_data(path_or_name)
+    paths = _leaf_paths(data)
+    for path, value in parse_overrides(overrides).items():
+        paths |= _leaf_paths(value, path) if isinstance(value, Mapping) and value else {path}
+    return frozenset(paths)
 
 
 def load_scenario(
@@ -962,18 +693,12 @@ def load_scenario(
     """Load, override and validate a scenario.
 
     ``path_or_name`` is a YAML file path, or a bare name such as ``"paper_tf600"`` that
-    resolves to the packaged ``configs/paper_tf600.yaml`` (an existing file
-    takes precedence). ``overrides``: see :func:`parse_overrides`. Errors are
+    resolves to the packaged ``configs/paper_tf600.yaml`` (an existing file takes
+    precedence). ``overrides``: see :func:`parse_overrides`. Errors are
     :class:`ConfigError` (:class:`ScenarioNotFoundError` for a missing file); errors in
     the file's content name the source file.
     """
-    text, source = _read_scenario_text(path_or_name)
-    try:
-        data = safe_load_yaml(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: invalid YAML: {exc}") from None
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{source}: a scenario file must hold a mapping, got {_type_name(data)}")
+    data, source = _scenario_data(path_or_name)
     overrides = parse_overrides(overrides)
     try:
         return scenario_from_dict(_apply_to_dict(data, overrides))

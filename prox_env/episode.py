@@ -2,13 +2,13 @@
 
 An episode is fixed by an :class:`EpisodeConditions`: the Table 2 relative state
 (position, velocity, attitude, angular velocity), the follower's true inertia and
-mass (the parameter uncertainty of SPEC §3) and the phase of the Eq. 68-69
+mass (the parameter uncertainty of docs/model.md §3) and the phase of the Eq. 68-69
 disturbance. :func:`sample_episode` is the ONE function that draws them; the single
 env and the vector env both call it with their own ``np_random``, so sub-env i of a
 vector env seeded with s reproduces a single env seeded with s + i.
 
 Randomised ranges (:class:`RandomizationRanges`, defaults), all around the scenario's
-paper case (SPEC §6):
+paper case (docs/model.md §6):
 
 ===========================  =======================================================
 quantity                     draw
@@ -33,8 +33,9 @@ disturbance phase            U[0, 2000) s: the follower feels d(t + phase)
 The draws happen in the order of this table, and ALL of them happen even when
 ``options`` pins some values, so pinning one quantity never changes the others.
 Without ranges (``ranges=None``, the paper env) nothing is drawn and every unpinned
-value is the scenario's, bit for bit what :func:`prox_env.model.initial_state` and
-:func:`prox_env.model.pack_params` build for :func:`prox_env.sim.simulate`.
+value is the scenario's: :func:`paper_conditions`, which :func:`prox_env.sim.simulate`
+flies too. :func:`episode_arrays` is the one path from conditions to the kernels'
+arrays.
 
 ``reset(options=...)`` keys (any subset; unknown keys raise ``ValueError``):
 ``position`` (3, m), ``velocity`` (3, m/s), ``attitude_angle_deg`` (deg, [0, 180]),
@@ -45,49 +46,31 @@ value is the scenario's, bit for bit what :func:`prox_env.model.initial_state` a
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from . import lie
 from .config import Scenario
-from .model import initial_state, pack_params
+from .model import initial_state, pack_params, relative_attitude
+from .validation import ConfigError, Section, integer, interval, real, vector, inertia_violation
 
 OPTION_KEYS = ("position", "velocity", "attitude_angle_deg", "attitude_axis",
                "angular_velocity", "inertia_factor", "mass_factor", "disturbance_phase")
 
 
-def _finite(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _interval(name: str, value: Any, lo_bound: float = -math.inf,
-              hi_bound: float = math.inf) -> tuple[float, float]:
-    try:
-        lo, hi = value
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a (low, high) pair, got {value!r}") from None
-    lo, hi = _finite(f"{name}[0]", lo), _finite(f"{name}[1]", hi)
-    if not lo_bound <= lo <= hi <= hi_bound:
-        raise ValueError(f"{name} must satisfy {lo_bound:g} <= low <= high <= {hi_bound:g}, "
-                         f"got ({lo:g}, {hi:g})")
-    return lo, hi
-
-
 @dataclass(frozen=True)
-class RandomizationRanges:
+class RandomizationRanges(Section):
     """Ranges of the randomised episodes (``prox_env/ProxOps-v0``); see the module table.
 
     Offsets are half-widths of uniform draws around the scenario's value; pairs are
     ``(low, high)`` of a uniform draw. A zero half-width or ``low == high`` fixes
-    that quantity. Bad values raise ``ValueError`` naming the field.
+    that quantity. Bad values raise ``ConfigError`` (a ``ValueError``) naming the field
+    (``randomization.<field>``, the env argument).
     """
+
+    _PATH: ClassVar[str] = "randomization"
 
     #: Half-width (m) of the per-axis uniform offset of X(0).
     position_offset_m: float = 200.0
@@ -108,23 +91,15 @@ class RandomizationRanges:
 
     def __post_init__(self) -> None:
         for name in ("position_offset_m", "velocity_offset_mps", "angular_velocity_offset_radps"):
-            value = _finite(f"RandomizationRanges.{name}", getattr(self, name))
-            if value < 0.0:
-                raise ValueError(f"RandomizationRanges.{name} must be >= 0, got {value!r}")
-            object.__setattr__(self, name, value)
-        object.__setattr__(self, "attitude_angle_deg", _interval(
-            "RandomizationRanges.attitude_angle_deg", self.attitude_angle_deg, 0.0, 180.0))
+            self._norm(name, real, (">=", 0.0))
+        self._norm("attitude_angle_deg", interval, 0.0, 180.0)
         for name in ("inertia_factor", "mass_factor"):
-            lo, hi = _interval(f"RandomizationRanges.{name}", getattr(self, name))
+            self._norm(name, interval)
+            lo, hi = getattr(self, name)
             if lo <= 0.0:
-                raise ValueError(f"RandomizationRanges.{name} must be > 0, got ({lo:g}, {hi:g})")
-            object.__setattr__(self, name, (lo, hi))
-        object.__setattr__(self, "disturbance_phase_s", _interval(
-            "RandomizationRanges.disturbance_phase_s", self.disturbance_phase_s))
-        n = self.max_inertia_draws
-        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-            raise ValueError(f"RandomizationRanges.max_inertia_draws must be an integer >= 1, "
-                             f"got {n!r}")
+                raise ConfigError(f"{self._path(name)} must be > 0, got ({lo:g}, {hi:g})")
+        self._norm("disturbance_phase_s", interval)
+        self._norm("max_inertia_draws", integer, 1)
 
     def position_box(self, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) corners of the box X(0) is drawn from (m, leader axes)."""
@@ -150,9 +125,8 @@ class EpisodeConditions:
     disturbance_phase: float  # s
 
     def attitude(self) -> np.ndarray:
-        """Q(0) (3, 3), computed as :func:`prox_env.model.initial_relative_attitude` does."""
-        axis = np.asarray(self.attitude_axis, dtype=float)
-        return lie.exp_so3(math.radians(self.attitude_angle_deg) * axis / np.linalg.norm(axis))
+        """Q(0) (3, 3) (:func:`prox_env.model.relative_attitude`)."""
+        return relative_attitude(self.attitude_angle_deg, self.attitude_axis)
 
     def follower_inertia(self, scenario: Scenario) -> np.ndarray:
         """True follower inertia (3, 3), kg m^2."""
@@ -176,9 +150,8 @@ def scaled_inertia(J_nom: np.ndarray, f: np.ndarray) -> np.ndarray:
 
 def inertia_is_physical(J: np.ndarray) -> bool:
     """Symmetric positive definite with principal moments obeying the triangle
-    inequality (each <= the sum of the other two), the check of ``config``."""
-    eig = np.linalg.eigvalsh(0.5 * (J + J.T))
-    return bool(eig[0] > 0.0 and eig[2] <= (eig[0] + eig[1]) * (1.0 + 1e-12))
+    inequality: :func:`prox_env.validation.inertia_violation`, the scenario's check."""
+    return inertia_violation(J) is None
 
 
 def paper_conditions(scenario: Scenario) -> EpisodeConditions:
@@ -192,47 +165,36 @@ def paper_conditions(scenario: Scenario) -> EpisodeConditions:
         mass_factor=follower.mass_factor, disturbance_phase=scenario.disturbance.phase)
 
 
-def _vector3(name: str, value: Any) -> tuple[float, float, float]:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}") from None
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
-    return tuple(float(v) for v in arr)
-
-
 def _check_options(options: Mapping[str, Any], scenario: Scenario) -> dict[str, Any]:
     """Validated pinned values: a ValueError names the option and the problem."""
     if not isinstance(options, Mapping):
-        raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+        raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
     unknown = [k for k in options if k not in OPTION_KEYS]
     if unknown:
-        raise ValueError(f"unknown reset option(s) {unknown}; allowed: {', '.join(OPTION_KEYS)}")
+        raise ConfigError(f"unknown reset option(s) {unknown}; allowed: {', '.join(OPTION_KEYS)}")
     out: dict[str, Any] = {}
     for key, value in options.items():
         name = f"options[{key!r}]"
         if key in ("position", "velocity", "angular_velocity", "attitude_axis",
                    "inertia_factor"):
-            vec = _vector3(name, value)
+            vec = vector(name, value, 3)
             if key == "attitude_axis" and not any(vec):
-                raise ValueError(f"{name} must be a nonzero vector, got {list(vec)}")
+                raise ConfigError(f"{name} must be a nonzero vector, got {list(vec)}")
             if key == "inertia_factor":
                 if min(vec) <= 0.0:
-                    raise ValueError(f"{name} must be 3 factors > 0, got {list(vec)}")
+                    raise ConfigError(f"{name} must be 3 factors > 0, got {list(vec)}")
                 J = scaled_inertia(np.asarray(scenario.follower.inertia_nominal, float),
                                    np.asarray(vec))
                 if not inertia_is_physical(J):
-                    raise ValueError(f"{name} = {list(vec)} gives a true inertia whose principal "
-                                     f"moments violate the triangle inequality")
+                    raise ConfigError(f"{name} = {list(vec)} gives a true inertia whose "
+                                      f"principal moments violate the triangle inequality")
             out[key] = vec
+        elif key == "attitude_angle_deg":
+            out[key] = real(name, value, (">=", 0.0), ("<=", 180.0))
+        elif key == "mass_factor":
+            out[key] = real(name, value, (">", 0.0))
         else:
-            x = _finite(name, value)
-            if key == "attitude_angle_deg" and not 0.0 <= x <= 180.0:
-                raise ValueError(f"{name} must be in [0, 180] deg, got {x!r}")
-            if key == "mass_factor" and x <= 0.0:
-                raise ValueError(f"{name} must be > 0, got {x!r}")
-            out[key] = x
+            out[key] = real(name, value)
     return out
 
 
@@ -281,9 +243,12 @@ def sample_episode(rng: np.random.Generator, scenario: Scenario,
     return dataclasses.replace(base, **pinned) if pinned else base
 
 
-def episode_arrays(scenario: Scenario, conditions: EpisodeConditions):
+def episode_arrays(scenario: Scenario, conditions: EpisodeConditions | None = None):
     """(x0 (36,), params (45,)): the initial two-body state and the parameter vector of
-    :mod:`prox_env.layout` for an episode with ``conditions``."""
+    :mod:`prox_env.layout` for an episode with ``conditions`` (default: the scenario's
+    own, :func:`paper_conditions`)."""
+    if conditions is None:
+        conditions = paper_conditions(scenario)
     c = conditions
     x0 = initial_state(scenario, position=c.position, velocity=c.velocity,
                        attitude=c.attitude(), angular_velocity=c.angular_velocity)

@@ -1,5 +1,11 @@
 """From a :class:`~prox_env.config.Scenario` to the arrays the kernels integrate:
-the parameter vector and the initial two-body state (SPEC §6, Tables 1-2)."""
+the parameter vector and the initial two-body state (docs/model.md §6, Tables 1-2).
+
+Each derived quantity is computed here once: Q(0) (:func:`relative_attitude`), the
+leader's automatic initial rate Ω⁰(0) [D8] (:func:`leader_initial_rate`), the leader's
+initial orbit state. :func:`prox_env.episode.episode_arrays` is the one path from an
+episode's conditions to these arrays (the paper run, the envs and the bench use it).
+"""
 
 from __future__ import annotations
 
@@ -16,26 +22,23 @@ from .layout import (FOLLOWER, LEADER, P_DIST_PHASE, P_DIST_SCALE, P_FOLLOWER_J,
 from .orbit import elements_to_rv
 
 
-def pack_params(scenario: Scenario, *, follower_inertia=None, follower_mass=None,
-                disturbance_phase=None) -> np.ndarray:
-    """Parameter vector of :mod:`prox_env.layout` for ``scenario``.
-
-    The follower's TRUE inertia and mass go in (the plant); by default they are the
-    scenario's nominal values times its uncertainty factors [D3]. The keyword
-    arguments override them (randomised episodes).
-    """
+def pack_params(scenario: Scenario, *, follower_inertia, follower_mass,
+                disturbance_phase) -> np.ndarray:
+    """Parameter vector of :mod:`prox_env.layout` for ``scenario``: constants, switches
+    and the leader from the scenario; the follower's TRUE inertia (3, 3) and mass (the
+    plant, [D3]) and the disturbance phase (s) as given (an episode's conditions,
+    :func:`prox_env.episode.episode_arrays`)."""
     c = scenario.constants
     J0 = np.asarray(scenario.leader.inertia, dtype=float)
-    J1 = np.asarray(scenario.follower.inertia_true if follower_inertia is None
-                    else follower_inertia, dtype=float)
-    m1 = float(scenario.follower.mass_true if follower_mass is None else follower_mass)
+    J1 = np.asarray(follower_inertia, dtype=float)
+    m1 = float(follower_mass)
     dist = scenario.disturbance
     p = np.zeros(PARAM_SIZE)
     p[P_MU], p[P_J2], p[P_RE] = c.mu, c.j2, c.r_earth
     p[P_J2_ON] = float(scenario.perturbations.j2)
     p[P_GG_ON] = float(scenario.perturbations.gravity_gradient)
     p[P_DIST_SCALE] = dist.scale if dist.enabled else 0.0
-    p[P_DIST_PHASE] = dist.phase if disturbance_phase is None else disturbance_phase
+    p[P_DIST_PHASE] = disturbance_phase
     p[P_LEADER_M] = scenario.leader.mass
     p[P_LEADER_J:P_LEADER_J + 9] = J0.ravel()
     p[P_LEADER_JINV:P_LEADER_JINV + 9] = np.linalg.inv(J0).ravel()
@@ -55,32 +58,37 @@ def leader_initial_state(scenario: Scenario):
     return R0, r, v
 
 
-def initial_relative_attitude(scenario: Scenario) -> np.ndarray:
-    """Q(0): rotation by the Table 2 principal angle about the configured axis [D10]."""
-    rel = scenario.initial_relative
-    axis = np.asarray(rel.attitude_axis, dtype=float)
-    return lie.exp_so3(math.radians(rel.attitude_angle_deg) * axis / np.linalg.norm(axis))
+def relative_attitude(angle_deg: float, axis) -> np.ndarray:
+    """Q(0) (3, 3): the rotation by the principal angle ``angle_deg`` about ``axis``
+    (leader axes, any nonzero length) [D10]."""
+    axis = np.asarray(axis, dtype=float)
+    return lie.exp_so3(math.radians(angle_deg) * axis / np.linalg.norm(axis))
 
 
-def initial_state(scenario: Scenario, *, position=None, velocity=None, attitude=None,
-                  angular_velocity=None) -> np.ndarray:
+def leader_initial_rate(scenario: Scenario, omega_L) -> np.ndarray:
+    """Ω⁰(0) (rad/s, leader axes) [D8]: the configured ``leader.angular_velocity``, or
+    with ``auto`` −Q(0)ω̃(0) = −``omega_L`` (the initial relative rate in leader axes),
+    so that the follower starts non-rotating, Ω(0) = 0."""
+    if scenario.leader.angular_velocity is None:
+        return -np.asarray(omega_L, dtype=float)
+    return np.asarray(scenario.leader.angular_velocity, dtype=float)
+
+
+def initial_state(scenario: Scenario, *, position, velocity, attitude,
+                  angular_velocity) -> np.ndarray:
     """Two-body state at t = 0 from the Table 2 relative state.
 
     ``position`` X(0) and ``velocity`` dX/dt(0) = Q nu_tilde(0) are in leader axes,
-    ``angular_velocity`` is Q omega_tilde(0) in leader axes, ``attitude`` is Q(0);
-    each defaults to the scenario's value. The leader's body rate is the
-    configured one, or with ``auto`` -Q omega_tilde(0), so that the follower starts
-    non-rotating [D8].
+    ``angular_velocity`` is Q omega_tilde(0) in leader axes, ``attitude`` is Q(0)
+    (:func:`relative_attitude`). The leader starts from its Table 1 orbit with the
+    rate of :func:`leader_initial_rate`.
     """
-    rel = scenario.initial_relative
-    X = np.asarray(rel.position if position is None else position, dtype=float)
-    X_dot = np.asarray(rel.velocity if velocity is None else velocity, dtype=float)
-    omega_L = np.asarray(rel.angular_velocity if angular_velocity is None
-                         else angular_velocity, dtype=float)
-    Q = initial_relative_attitude(scenario) if attitude is None else np.asarray(attitude, float)
+    X = np.asarray(position, dtype=float)
+    X_dot = np.asarray(velocity, dtype=float)
+    omega_L = np.asarray(angular_velocity, dtype=float)
+    Q = np.asarray(attitude, dtype=float)
     R0, b0, v0 = leader_initial_state(scenario)
-    Omega0 = (-omega_L if scenario.leader.angular_velocity is None
-              else np.asarray(scenario.leader.angular_velocity, dtype=float))
+    Omega0 = leader_initial_rate(scenario, omega_L)
     nu0 = R0.T @ v0
     omega_tilde = Q.T @ omega_L
     nu_tilde = Q.T @ X_dot

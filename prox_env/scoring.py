@@ -1,5 +1,5 @@
 """The one place where tracking errors, control effort, the Table 3 indices and the
-per-step reward are computed (SPEC §7). The simulation, the environment, the vector
+per-step reward are computed (docs/model.md §7). The simulation, the environment, the vector
 environment, the baselines harness and the agents' evaluation all call these
 functions. The reward (:class:`RewardWeights`, :func:`reward_terms`) is documented
 in its section below.
@@ -24,13 +24,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
 from . import lie
+from .validation import Section, real
 
 METRIC_KEYS = ("att_err_deg", "pos_err_m", "vel_err_mps", "angvel_err_radps",
                "delta_v_mps", "torque_impulse_Nms")
@@ -65,7 +66,7 @@ def effort_increment(u_applied, mass, duration):
 
 
 def table3_metrics(eta_final, xi_rel_final, u_applied, mass, control_period) -> dict:
-    """The SPEC §7 indices from the final relative state and the applied wrench
+    """The docs/model.md §7 indices from the final relative state and the applied wrench
     history ``u_applied`` (n, 6), row k held over [t_k, t_k + control_period)."""
     att, pos, vel, rate = tracking_errors(np.asarray(eta_final, float),
                                           np.asarray(xi_rel_final, float))
@@ -124,12 +125,15 @@ RW_SIZE = 18
 
 
 @dataclass(frozen=True)
-class RewardWeights:
+class RewardWeights(Section):
     """Weights and normalisation of the per-step reward (formula above).
 
     Every field is a finite float; weights are >= 0, scales > 0, each saturation
-    value above its scale. A bad value raises ``ValueError`` naming the field.
+    value above its scale. A bad value raises ``ConfigError`` (a ``ValueError``)
+    naming the field (``reward_weights.<field>``, the env argument).
     """
+
+    _PATH: ClassVar[str] = "reward_weights"
 
     #: w_a, weight of the position-error cost.
     position: float = 2.0
@@ -179,28 +183,17 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-                    or not math.isfinite(value):
-                raise ValueError(f"RewardWeights.{f.name} must be a finite number, got {value!r}")
-            object.__setattr__(self, f.name, float(value))
+            self._norm(f.name, real)
         for name in ("position", "attitude", "velocity", "angular_velocity", "effort", "terminal",
                      "progress", "progress_translation_gain"):
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"RewardWeights.{name} must be >= 0, got {getattr(self, name)!r}")
-        for err in ("position", "attitude", "velocity", "angular_velocity"):
-            unit = {"position": "m", "attitude": "rad", "velocity": "mps",
-                    "angular_velocity": "radps"}[err]
-            scale = getattr(self, f"{err}_scale_{unit}")
-            saturation = getattr(self, f"{err}_saturation_{unit}")
-            if scale <= 0.0:
-                raise ValueError(f"RewardWeights.{err}_scale_{unit} must be > 0, got {scale!r}")
-            if saturation <= scale:
-                raise ValueError(f"RewardWeights.{err}_saturation_{unit} must be > "
-                                 f"{err}_scale_{unit} = {scale!r}, got {saturation!r}")
+            self._norm(name, real, (">=", 0.0))
+        for err, unit in (("position", "m"), ("attitude", "rad"), ("velocity", "mps"),
+                          ("angular_velocity", "radps")):
+            scale = f"{err}_scale_{unit}"
+            self._norm(scale, real, (">", 0.0))
+            self._norm(f"{err}_saturation_{unit}", real, (">", getattr(self, scale)))
         for name in ("time_scale_s", "progress_horizon_s"):
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"RewardWeights.{name} must be > 0, got {getattr(self, name)!r}")
+            self._norm(name, real, (">", 0.0))
 
     @property
     def total_weight(self) -> float:

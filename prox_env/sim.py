@@ -1,7 +1,7 @@
 """Closed-loop simulation of one scenario with one controller.
 
     traj = simulate(load_scenario("paper_tf600"), controller)
-    traj.metrics        # SPEC §7 indices
+    traj.metrics        # docs/model.md §7 indices
     traj.save("run.npz")
 
 The loop: at each control step k (t_k = k * control_period) the controller reads
@@ -20,8 +20,8 @@ from .actuators import saturate, wrench_limits
 from .config import Scenario
 from .control import Controller, ZeroController, check_wrench
 from .dynamics import propagate
-from .layout import FOLLOWER, LEADER, S_B, S_NU, S_OMEGA, S_R
-from .model import initial_state, pack_params
+from .episode import episode_arrays
+from .layout import FOLLOWER, LEADER, P_FOLLOWER_M, S_B, S_NU, S_OMEGA, S_R
 from .relative import control_snapshot
 from .scoring import table3_metrics
 
@@ -91,8 +91,7 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
     integ = scenario.integration
     n_ctrl, n_sub = integ.n_control_steps, integ.steps_per_control
     period = integ.control_period
-    x = initial_state(scenario)
-    p = pack_params(scenario)
+    x, p = episode_arrays(scenario)  # the scenario's own conditions (the paper case)
     p_f = np.asarray(scenario.target.position, dtype=float)
     limits = wrench_limits(scenario.actuators.torque_max, scenario.actuators.force_max)
     name = getattr(controller, "name", type(controller).__name__)
@@ -123,6 +122,6 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         if progress is not None:
             progress(k + 1, n)
     metrics = table3_metrics(rec["eta"][-1], rec["xi_rel"][-1], rec["u_applied"][:-1],
-                             scenario.follower.mass_true, period)
+                             p[P_FOLLOWER_M], period)
     return Trajectory(t=times, metrics=metrics, scenario_name=scenario.name,
                       controller_name=name, diagnostics=diagnostics, **rec)

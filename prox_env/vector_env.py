@@ -5,8 +5,8 @@
                         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
 
 Row i is exactly a :class:`~prox_env.env.ProxOpsEnv` with the same constructor
-arguments: :func:`transition_batch` runs the env's own
-:func:`~prox_env.env.transition` on every row (RK4, relative state, observation,
+arguments (the one :class:`~prox_env.env_setup.EnvOptions` schema): the batch kernels of
+:mod:`prox_env.kernel` run the env's own :func:`~prox_env.kernel.transition` on every row (RK4, relative state, observation,
 reward terms), and resets draw through the same :func:`prox_env.episode.sample_episode`
 with one ``np_random`` per row; ``reset(seed=s)`` seeds row i with s + i, as
 :class:`gymnasium.vector.SyncVectorEnv` does. Observations, rewards, flags and the
@@ -29,7 +29,6 @@ is faster) and ~16 µs with the serial loop; the single env's own kernel is ~16 
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -37,55 +36,20 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-from numba import njit, prange
 
 from .config import Scenario
-from .env import (INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR, O_POS_ERR, O_REWARD, O_T,
-                  O_U_APPLIED, O_U_CMD, OUT_SIZE, REWARD_COLUMNS, STATUS_COLLISION, STATUS_NAMES,
-                  STATUS_RUNNING, STATUS_TIME_LIMIT, as_action, check_reset_position,
-                  make_setup, make_spaces, start_record, transition, ACC_SIZE)
-from .episode import EpisodeConditions, RandomizationRanges, episode_arrays, sample_episode
+from .env_setup import EnvOptions, as_action, check_reset_position, make_setup, make_spaces
+from .episode import EpisodeConditions, episode_arrays, sample_episode
+from .kernel import (ACC_SIZE, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR, O_POS_ERR, O_REWARD,
+                     O_T, O_U_APPLIED, O_U_CMD, OUT_SIZE, REWARD_COLUMNS, STATUS_COLLISION,
+                     STATUS_NAMES, STATUS_RUNNING, STATUS_TIME_LIMIT, first_bad_action,
+                     start_record, transition_batch_parallel, transition_batch_serial)
 from .layout import PARAM_SIZE, STATE_SIZE
 from .observation import OBS_SIZE
 from .relative import control_snapshot
-from .scoring import RewardWeights, is_success
+from .scoring import is_success
 
 _STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
-
-
-@njit(cache=True)
-def first_bad_action(actions, active):
-    """Index of the first active row whose action has a non-finite entry, or -1."""
-    for i in range(actions.shape[0]):
-        if active[i]:
-            for j in range(actions.shape[1]):
-                if not np.isfinite(actions[i, j]):
-                    return i
-    return -1
-
-
-@njit(cache=True, parallel=True)
-def transition_batch_parallel(xs, ks, actions, ps, cfg, accs, obs, outs, active, status):
-    """:func:`~prox_env.env.transition` on every active row (prange threads); k += 1.
-
-    numba's default static split (one block of rows per thread) is kept: dynamic
-    chunks (``numba.set_parallel_chunksize(8)``) measured ~25 % slower on an idle
-    2-core machine and no faster with one core busy."""
-    for i in prange(xs.shape[0]):
-        if active[i]:
-            status[i] = transition(xs[i], ks[i], actions[i], ps[i], cfg, accs[i], obs[i],
-                                   outs[i])
-            ks[i] += 1
-
-
-@njit(cache=True)
-def transition_batch_serial(xs, ks, actions, ps, cfg, accs, obs, outs, active, status):
-    """:func:`~prox_env.env.transition` on every active row (one thread); k += 1."""
-    for i in range(xs.shape[0]):
-        if active[i]:
-            status[i] = transition(xs[i], ks[i], actions[i], ps[i], cfg, accs[i], obs[i],
-                                   outs[i])
-            ks[i] += 1
 
 
 def _masked(values: np.ndarray, mask: np.ndarray, every: bool) -> np.ndarray:
@@ -99,28 +63,15 @@ def _masked(values: np.ndarray, mask: np.ndarray, every: bool) -> np.ndarray:
 
 class ProxOpsVectorEnv(VectorEnv):
     """N :class:`~prox_env.env.ProxOpsEnv` episodes in lockstep, stepped by one compiled
-    call. Constructor arguments: ``num_envs``, those of ``ProxOpsEnv`` (same defaults;
-    ``render_mode`` must be None), ``autoreset_mode`` and ``parallel`` (see module)."""
+    call. Constructor arguments: ``num_envs``, the env options of ``ProxOpsEnv``
+    (:class:`~prox_env.env_setup.EnvOptions`, same defaults; ``render_mode`` must be
+    None), ``autoreset_mode`` and ``parallel`` (see module)."""
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        *,
-        scenario: str | os.PathLike | Scenario = "paper_tf600",
-        scenario_overrides: Mapping[str, Any] | Sequence[str] | None = None,
-        control_period: float = 1.0,
-        tf: float | None = None,
-        dt: float | None = None,
-        reward_weights: RewardWeights | Mapping[str, float] | None = None,
-        randomization: RandomizationRanges | Mapping[str, Any] | None = RandomizationRanges(),
-        keep_out_radius: float = 1.0,
-        max_range: float = 5000.0,
-        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-        parallel: bool = True,
-        render_mode: str | None = None,
-    ):
+    def __init__(self, num_envs: int = 1, *,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 parallel: bool = True, render_mode: str | None = None, **options: Any):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
@@ -131,10 +82,7 @@ class ProxOpsVectorEnv(VectorEnv):
         except ValueError:
             raise ValueError(f"autoreset_mode must be one of "
                              f"{[m.value for m in AutoresetMode]}, got {autoreset_mode!r}") from None
-        self.setup = make_setup(
-            scenario=scenario, scenario_overrides=scenario_overrides,
-            control_period=control_period, tf=tf, dt=dt, reward_weights=reward_weights,
-            randomization=randomization, keep_out_radius=keep_out_radius, max_range=max_range)
+        self.setup = make_setup(EnvOptions.from_kwargs(options))
         n = self.num_envs = int(num_envs)
         self.render_mode = None
         self.metadata = {"render_modes": [], "autoreset_mode": self.autoreset_mode}
@@ -163,8 +111,17 @@ class ProxOpsVectorEnv(VectorEnv):
         return self.setup.scenario
 
     @property
+    def options(self) -> EnvOptions:
+        return self.setup.options
+
+    @property
     def limits(self) -> np.ndarray:
         return self.setup.limits.copy()
+
+    @property
+    def states(self) -> np.ndarray:
+        """A copy of the rows' two-body states (N, 36)."""
+        return self._xs.copy()
 
     @property
     def np_random_seed(self) -> tuple[int | None, ...]:

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from prox_env import baselines
+from prox_env.baselines import make_controller
 from prox_env.baselines.avftc import (AVFTC, BOUNDARY_CORLESS_LEITMANN, BOUNDARY_LITERAL,
                              robust_term)
 from prox_env.baselines.sliding import sliding_variable, terminal_gain
@@ -14,7 +15,7 @@ from prox_env.baselines.tsmc import TSMC
 from prox_env import lie
 from prox_env.config import load_scenario
 from prox_env.control import ControllerDiverged
-from prox_env.model import initial_state, pack_params
+from prox_env.episode import episode_arrays
 from prox_env.relative import ControlSnapshot, control_snapshot, relative_acceleration
 from prox_env.sim import simulate
 
@@ -86,7 +87,7 @@ def test_avftc_one_step_hand_computed():
 
 
 def test_avftc_reads_only_eta_and_xi():
-    snap = control_snapshot(initial_state(PAPER), 0.0, pack_params(PAPER),
+    snap = control_snapshot(episode_arrays(PAPER)[0], 0.0, episode_arrays(PAPER)[1],
                             np.array(PAPER.target.position))
     garbage = ControlSnapshot(snap.t, snap.eta_tilde, snap.xi_rel,
                               *[np.full_like(a, np.nan) for a in snap[3:]])
@@ -111,8 +112,8 @@ def test_tsmc_cancels_the_relative_dynamics_with_a_perfect_model():
     perfect = load_scenario("paper_tf600", ["follower.inertia_factor=1.0",
                                             "follower.mass_factor=1.0",
                                             "disturbance.enabled=false"])
-    x = initial_state(perfect)
-    p = pack_params(perfect)
+    x = episode_arrays(perfect)[0]
+    p = episode_arrays(perfect)[1]
     c = TSMC.from_scenario(perfect)
     g = c.gains
     for t in (0.0, 30.0):
@@ -175,8 +176,8 @@ def test_applied_wrench_within_limits_and_saturation_active(runs):
 
 def test_sliding_variable_reaches_boundary_layer_in_finite_time(runs):
     for name, tr in runs.items():
-        eps = PAPER.controllers.avftc.epsilon if name == "avftc" else PAPER.controllers.tsmc.epsilon
-        gamma = PAPER.scaled_gamma(name)
+        gains = make_controller(name, PAPER).gains
+        eps, gamma = gains.epsilon, np.asarray(gains.gamma)
         s = np.array([sliding_variable(e, x, gamma, 0.95) for e, x in zip(tr.eta, tr.xi_rel)])
         inside = np.abs(s).max(axis=1) <= eps
         assert not inside[0]
@@ -226,4 +227,4 @@ def test_gain_overrides_are_validated():
     with pytest.raises(ValueError, match=r"controllers\.avftc\.r"):
         AVFTC(r=1.5)
     assert AVFTC(rho=20.0).gains.rho == 20.0
-    assert dataclasses.replace(PAPER.controllers.tsmc).epsilon == 0.98
+    assert TSMC.from_scenario(PAPER).gains.epsilon == 0.98

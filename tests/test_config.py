@@ -1,4 +1,6 @@
-"""Scenario configuration: files, defaults, round trip, overrides, validation."""
+"""Scenario configuration: files, defaults, round trip, overrides, validation (the
+scenario schema of prox_env.config, and the controllers' settings it carries, checked
+by prox_env.baselines)."""
 
 from __future__ import annotations
 
@@ -26,6 +28,9 @@ from prox_env.config import (
     safe_load_yaml,
     scenario_from_dict,
 )
+from prox_env.baselines import (AVFTCGains, GammaSchedule, TSMCGains, check_scenario,
+                                make_controller, resolved_scenario_dict)
+from prox_env.model import leader_initial_rate, relative_attitude
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ("paper_tf300", "paper_tf600", "paper_tf1800")
@@ -33,7 +38,13 @@ TF = {"paper_tf300": 300.0, "paper_tf600": 600.0, "paper_tf1800": 1800.0}
 
 
 def _tf600_dict() -> dict:
-    return safe_load_yaml((ROOT / "configs" / "paper_tf600.yaml").read_text())
+    """Every value of the paper scenario, the controllers' settings included."""
+    return resolved_scenario_dict(load_scenario("paper_tf600"))
+
+
+def _build(d: dict) -> Scenario:
+    """A scenario from a dict, its controller settings checked (what the CLI does)."""
+    return check_scenario(scenario_from_dict(d))
 
 
 def _set_path(d: dict, path: str, value) -> dict:
@@ -56,26 +67,33 @@ def test_packaged_names():
     assert set(NAMES) <= set(packaged_scenarios())
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_files_hold_every_value_explicitly(name):
-    text = (ROOT / "configs" / f"{name}.yaml").read_text()
-    data = safe_load_yaml(text)
-    # every field is written out, none left to the code defaults
-    assert _key_tree(data) == _key_tree(default_scenario().to_dict())
-    # portable floats: plain yaml.safe_load reads the same numbers (no '1e-6' strings)
-    assert yaml.safe_load(text) == data
+def test_tf600_file_only_names_the_schema_defaults():
+    # one copy of each number: the file names the scenario, the schema holds the values
+    data = safe_load_yaml((ROOT / "configs" / "paper_tf600.yaml").read_text())
+    assert data == {"name": "paper_tf600"}
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_files_differ_only_in_name_and_tf(name):
+@pytest.mark.parametrize("name", ["paper_tf300", "paper_tf1800"])
+def test_variants_are_overrides_of_tf600(name):
     data = safe_load_yaml((ROOT / "configs" / f"{name}.yaml").read_text())
-    ref = _tf600_dict()
-    assert data["name"] == name
-    assert data["integration"]["tf"] == TF[name]
-    for d in (data, ref):
-        d.pop("name")
-        d["integration"].pop("tf")
-    assert data == ref
+    assert data == {"base": "paper_tf600", "name": name, "integration": {"tf": TF[name]}}
+    s = load_scenario(name)
+    expected = dataclasses.replace(default_scenario(), name=name, integration=dataclasses.replace(
+        default_scenario().integration, tf=TF[name]))
+    assert s == expected
+
+
+def test_base_chain(tmp_path):
+    (tmp_path / "a.yaml").write_text("base: paper_tf300\nname: a\ndisturbance: {scale: 2.0}\n")
+    (tmp_path / "b.yaml").write_text("base: a.yaml\nname: b\nintegration: {dt: 0.05}\n")
+    s = load_scenario(tmp_path / "b.yaml")
+    assert (s.name, s.integration.tf, s.integration.dt, s.disturbance.scale) == ("b", 300.0, 0.05, 2.0)
+    (tmp_path / "loop.yaml").write_text("base: loop.yaml\nname: loop\n")
+    with pytest.raises(ConfigError, match="chain loops"):
+        load_scenario(tmp_path / "loop.yaml")
+    (tmp_path / "bad.yaml").write_text("base: [1]\n")
+    with pytest.raises(ConfigError, match="'base' must name a scenario"):
+        load_scenario(tmp_path / "bad.yaml")
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -125,12 +143,13 @@ def test_files_hold_spec_values(name, by):
     assert s.integration.tf == TF[name]
     assert s.integration.steps_per_control == 1
     assert s.integration.n_control_steps == round(TF[name] / 0.1)
-    # gains
-    t = s.controllers.tsmc
+    # gains: the controllers' own defaults are the paper's (the file sets none)
+    assert s.controllers == {}
+    t = TSMCGains()
     assert t.r == 0.95 and t.epsilon == 0.98 and t.delta == 1e-6
     assert t.gamma == (0.016,) * 6
     assert t.k_h == (1.0, 1.0, 1.0, 5.0, 5.0, 5.0)
-    a = s.controllers.avftc
+    a = AVFTCGains()
     assert a.r == 0.95 and a.epsilon == 0.98
     assert a.gamma == (0.016,) * 6 and a.p == (0.016,) * 6
     assert a.l == (1.0, 1.0, 1.0, 5.0, 5.0, 5.0)
@@ -139,11 +158,12 @@ def test_files_hold_spec_values(name, by):
     assert a.boundary_layer == "corless_leitmann"
     assert a.adaptation_regressor == "xi"
     assert a.estimate_limit == 1e12
-    assert s.controllers.gamma_schedule.mode == "inverse_tf"
-    assert s.controllers.gamma_schedule.t_ref == 600.0
+    assert GammaSchedule().mode == "inverse_tf"
+    assert GammaSchedule().t_ref == 600.0
     # [D11]: Γ * 600 / t_f
-    np.testing.assert_allclose(s.scaled_gamma("avftc"), 0.016 * 600.0 / TF[name], rtol=1e-15)
-    np.testing.assert_allclose(s.scaled_gamma("tsmc"), 0.016 * 600.0 / TF[name], rtol=1e-15)
+    for c in ("avftc", "tsmc"):
+        np.testing.assert_allclose(make_controller(c, s).gains.gamma, 0.016 * 600.0 / TF[name],
+                                   rtol=1e-15)
 
 
 def test_defaults_equal_tf600_file():
@@ -178,15 +198,17 @@ def test_error_names_source_file(tmp_path):
 
 def test_derived_quantities():
     s = default_scenario()
-    np.testing.assert_array_equal(s.leader_angular_velocity, -np.array([3.105e-3, 1.397e-3, 1.891e-3]))
-    assert np.linalg.norm(s.leader_angular_velocity) * 180 / math.pi == pytest.approx(0.22, abs=0.005)
-    np.testing.assert_allclose(s.initial_relative.attitude_axis_unit, np.ones(3) / math.sqrt(3))
-    assert np.linalg.norm(s.initial_relative.attitude_rotvec) == pytest.approx(2 * math.pi / 3)
+    rate = leader_initial_rate(s, s.initial_relative.angular_velocity)
+    np.testing.assert_array_equal(rate, -np.array([3.105e-3, 1.397e-3, 1.891e-3]))
+    assert np.linalg.norm(rate) * 180 / math.pi == pytest.approx(0.22, abs=0.005)
+    Q = relative_attitude(s.initial_relative.attitude_angle_deg, s.initial_relative.attitude_axis)
+    assert math.acos((np.trace(Q) - 1) / 2) == pytest.approx(2 * math.pi / 3)
+    np.testing.assert_allclose(Q @ np.ones(3), np.ones(3), atol=1e-15)  # the axis is fixed
     assert s.leader.orbit.perigee_radius == pytest.approx(26628e3 * (1 - 0.7417))
     fixed = apply_overrides(s, {"controllers.gamma_schedule.mode": "fixed", "tf": 300})
-    np.testing.assert_array_equal(fixed.scaled_gamma("avftc"), np.full(6, 0.016))
-    assert s.controllers.gamma_scale(1800.0) == pytest.approx(1 / 3)
-    np.testing.assert_allclose(s.controllers.scaled_gamma([1, 2, 3, 4, 5, 6], 300.0), [2, 4, 6, 8, 10, 12])
+    np.testing.assert_array_equal(make_controller("avftc", fixed).gains.gamma, np.full(6, 0.016))
+    assert GammaSchedule().scale(1800.0) == pytest.approx(1 / 3)
+    np.testing.assert_allclose(GammaSchedule().scheduled([1, 2, 3, 4, 5, 6], 300.0), [2, 4, 6, 8, 10, 12])
 
 
 def test_integration_counts_with_float_steps():
@@ -209,10 +231,7 @@ def _non_default() -> Scenario:
         follower=dataclasses.replace(
             s.follower, inertia_factor=((1.2, 0.9, 1.0), (0.9, 0.8, 1.1), (1.0, 1.1, 1.3)), mass_factor=0.95
         ),
-        controllers=dataclasses.replace(
-            s.controllers,
-            avftc=dataclasses.replace(s.controllers.avftc, boundary_layer="literal", adaptation_regressor="psi"),
-        ),
+        controllers={"avftc": {"boundary_layer": "literal", "adaptation_regressor": "psi"}},
     )
 
 
@@ -276,8 +295,9 @@ def test_override_cli_strings():
     )
     assert s.integration.tf == 300.0
     assert s.disturbance.enabled is False
-    assert s.controllers.tsmc.delta == 1e-8  # '1e-8' read as a number, not a string
-    assert s.controllers.avftc.adaptation_regressor == "psi"
+    assert s.controllers["tsmc"]["delta"] == 1e-8  # '1e-8' read as a number, not a string
+    assert s.controllers["avftc"]["adaptation_regressor"] == "psi"
+    assert make_controller("tsmc", s).gains.delta == 1e-8
     assert s.leader.angular_velocity == (0.001, 0.0, 0.0)
     assert s.initial_relative.position == (-500.0, 500.0, 300.0)
     assert s.name == "my run"
@@ -314,7 +334,7 @@ def test_override_section_merges():
 )
 def test_override_errors(overrides, expected):
     with pytest.raises(ConfigError) as info:
-        load_scenario("paper_tf600", overrides)
+        check_scenario(load_scenario("paper_tf600", overrides))
     assert expected in str(info.value)
 
 
@@ -460,7 +480,7 @@ INVALID = [
 def test_invalid_value_raises(path, bad, expected):
     d = _set_path(copy.deepcopy(_tf600_dict()), path, bad)
     with pytest.raises(ConfigError) as info:
-        scenario_from_dict(d)
+        _build(d)
     msg = str(info.value)
     assert expected in msg
     # the message names the dotted path (cross-field checks name the section)
@@ -473,8 +493,10 @@ _VIA_OVERRIDE = [c for c in INVALID if "unknown key" not in c[2]][::5]
 
 @pytest.mark.parametrize("path, bad, expected", _VIA_OVERRIDE)
 def test_invalid_value_via_override(path, bad, expected):
-    with pytest.raises(ConfigError, match="paper_tf600.yaml with overrides") as info:
-        load_scenario("paper_tf600", {path: bad})
+    with pytest.raises(ConfigError) as info:
+        check_scenario(load_scenario("paper_tf600", {path: bad}))
+    if not path.startswith("controllers"):  # the file is named where the file is read
+        assert "paper_tf600.yaml with overrides" in str(info.value)
     assert expected in str(info.value)
 
 

@@ -8,7 +8,7 @@ from prox_env import dynamics, reference
 from prox_env.config import load_scenario
 from prox_env.layout import (FOLLOWER, LEADER, P_DIST_SCALE, P_FOLLOWER_J, P_FOLLOWER_JINV,
                              P_J2_ON, P_MU, S_B, S_NU, S_OMEGA, S_R)
-from prox_env.model import initial_state, pack_params
+from prox_env.episode import episode_arrays
 
 RNG = np.random.default_rng(20170229)
 
@@ -95,7 +95,7 @@ def free_body_state(rng, omega_norm):
 
 def test_torque_free_rigid_body_conserves_energy_and_angular_momentum():
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
+    p = episode_arrays(scenario)[1]
     p[P_MU] = 0.0  # no gravity, no J2
     p[P_DIST_SCALE] = 0.0
     J = np.array([[3.0, 0.2, -0.1], [0.2, 4.5, 0.3], [-0.1, 0.3, 6.0]])  # asymmetric
@@ -121,8 +121,8 @@ def test_torque_free_rigid_body_conserves_energy_and_angular_momentum():
 
 def test_fast_path_matches_numpy_reference_over_600s():
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
-    x_fast = initial_state(scenario)
+    p = episode_arrays(scenario)[1]
+    x_fast = episode_arrays(scenario)[0]
     x_ref = x_fast.copy()
     u = np.array([0.004, -0.003, 0.002, 1.5, -2.0, 0.7])
     n, h = scenario.integration.n_steps, scenario.integration.dt
@@ -139,8 +139,8 @@ def test_fast_path_matches_numpy_reference_over_600s():
 
 def test_fast_state_derivative_matches_reference_pointwise():
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
-    x = initial_state(scenario)
+    p = episode_arrays(scenario)[1]
+    x = episode_arrays(scenario)[0]
     u = np.array([0.004, -0.003, 0.002, 1.5, -2.0, 0.7])
     dx = np.empty(36)
     for t in (0.0, 37.3, 412.9):
@@ -151,8 +151,8 @@ def test_fast_state_derivative_matches_reference_pointwise():
 
 def test_rotation_stays_in_so3_over_1800s():
     scenario = load_scenario("paper_tf1800")
-    p = pack_params(scenario)
-    x = initial_state(scenario)
+    p = episode_arrays(scenario)[1]
+    x = episode_arrays(scenario)[0]
     # a steady 1e-3 N m torque spins the follower up to ~0.3 rad/s by t = 1800 s
     dynamics.propagate(x, 0.0, 0.1, 18000, np.array([1e-3, -1e-3, 1e-3, 0, 0, 0]), p)
     assert np.linalg.norm(x[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]) > 0.2
@@ -164,8 +164,8 @@ def test_rotation_stays_in_so3_over_1800s():
 
 def test_batch_propagation_equals_single():
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
-    x = initial_state(scenario)
+    p = episode_arrays(scenario)[1]
+    x = episode_arrays(scenario)[0]
     rng = np.random.default_rng(3)
     us = rng.uniform(-1, 1, (4, 6)) * np.array([0.01] * 3 + [5.0] * 3)
     xs = np.tile(x, (4, 1))

@@ -17,7 +17,7 @@ from prox_env.control import ControllerDiverged
 from prox_env.env import ProxOpsEnv
 from prox_env.episode import (OPTION_KEYS, RandomizationRanges, episode_arrays,
                               inertia_is_physical, paper_conditions, sample_episode)
-from prox_env.model import initial_state, pack_params
+from prox_env.layout import P_FOLLOWER_M
 from prox_env.observation import decode
 from prox_env.policy_adapter import ControllerPolicy
 from prox_env.scoring import (METRIC_KEYS, REWARD_TERM_KEYS, RewardWeights, episode_return,
@@ -113,9 +113,8 @@ def test_paper_env_is_the_fixed_paper_case():
     np.testing.assert_array_equal(obs1, obs2)
     scenario = load_scenario("paper_tf600")
     x0, p = episode_arrays(scenario, paper_conditions(scenario))
-    np.testing.assert_array_equal(x0, initial_state(scenario))  # bit for bit
-    np.testing.assert_array_equal(p, pack_params(scenario))
-    np.testing.assert_array_equal(env.unwrapped._x, x0)
+    np.testing.assert_array_equal(env.unwrapped.state, x0)  # bit for bit what simulate flies
+    np.testing.assert_array_equal(env.unwrapped.params, p)
     eta, xi_rel, t_left = decode(obs1)
     np.testing.assert_allclose(np.linalg.norm(eta[:3]), math.radians(120.0), rtol=1e-6)
     assert t_left == 1.0
@@ -151,7 +150,7 @@ def test_reset_options_pin_values_without_changing_the_other_draws():
         if key not in ("mass_factor", "position"):
             assert getattr(pinned, key) == getattr(free, key), key
     assert env.control_snapshot().X == pytest.approx([400.0, 0.0, 0.0])
-    assert env._p[26] == pytest.approx(1.05 * 56.7)  # P_FOLLOWER_M
+    assert env.params[P_FOLLOWER_M] == pytest.approx(1.05 * 56.7)
 
 
 @pytest.mark.parametrize("options, words", [
@@ -212,10 +211,10 @@ def test_float64_action_is_not_rounded_and_saturation_is_the_clip():
 def test_bad_actions_raise_and_leave_the_state(action, words):
     env = gym.make(IDS[1])
     env.reset(seed=0)
-    x = env.unwrapped._x.copy()
+    x = env.unwrapped.state
     with pytest.raises(ValueError, match=words):
         env.step(action)
-    np.testing.assert_array_equal(env.unwrapped._x, x)
+    np.testing.assert_array_equal(env.unwrapped.state, x)
     assert env.unwrapped.control_step == 0
     env.step(np.zeros(6))  # still usable
 
@@ -232,9 +231,9 @@ def test_bad_actions_raise_and_leave_the_state(action, words):
     ({"max_range": 1000.0}, "max_range"),  # the randomised starts reach 1109 m
     ({"scenario": 3}, "scenario"),
     ({"scenario": "no_such_scenario"}, "no_such_scenario"),
-    ({"reward_weights": {"position": -1.0}}, "RewardWeights.position"),
+    ({"reward_weights": {"position": -1.0}}, "reward_weights.position"),
     ({"reward_weights": 1.0}, "reward_weights"),
-    ({"randomization": {"mass_factor": (0.0, 1.0)}}, "RandomizationRanges.mass_factor"),
+    ({"randomization": {"mass_factor": (0.0, 1.0)}}, "randomization.mass_factor"),
     ({"randomization": "wide"}, "randomization"),
     ({"render_mode": "human"}, "render_mode"),
 ])

@@ -8,7 +8,7 @@ import pytest
 from prox_env import dynamics, orbit
 from prox_env.config import load_scenario
 from prox_env.layout import LEADER, S_B, S_NU, S_R
-from prox_env.model import initial_state, pack_params
+from prox_env.episode import episode_arrays
 
 
 def leader_rv(x):
@@ -20,7 +20,7 @@ def point_mass_setup():
     scenario = load_scenario("paper_tf600", ["perturbations.j2=false",
                                              "perturbations.gravity_gradient=false",
                                              "disturbance.enabled=false"])
-    return scenario, initial_state(scenario), pack_params(scenario)
+    return scenario, episode_arrays(scenario)[0], episode_arrays(scenario)[1]
 
 
 def test_elements_round_trip():
@@ -65,8 +65,8 @@ def test_point_mass_orbit_matches_kepler_after_one_orbit():
 def test_j2_secular_node_and_perigee_rates_on_the_molniya_orbit():
     scenario = load_scenario("paper_tf600", ["perturbations.gravity_gradient=false",
                                              "disturbance.enabled=false"])
-    x = initial_state(scenario)
-    p = pack_params(scenario)
+    x = episode_arrays(scenario)[0]
+    p = episode_arrays(scenario)[1]
     mu, j2, re = scenario.constants.mu, scenario.constants.j2, scenario.constants.r_earth
     o = scenario.leader.orbit
     h, chunk, days = 5.0, 120, 10  # 600 s between samples

@@ -6,7 +6,7 @@ import pytest
 
 from prox_env import lie
 from prox_env.config import load_scenario
-from prox_env.model import initial_state, pack_params
+from prox_env.episode import episode_arrays
 from prox_env.relative import (control_snapshot, relative_acceleration, relative_pose,
                                relative_state)
 from prox_env.sim import simulate
@@ -31,12 +31,12 @@ def trajectory():
 
 def test_initial_relative_state_is_table2():
     scenario = load_scenario("paper_tf600")
-    x = initial_state(scenario)
+    x = episode_arrays(scenario)[0]
     Q, X = relative_pose(x)
     np.testing.assert_allclose(X, [500.0, 500.0, 300.0], atol=1e-8)
     axis_angle = lie.log_so3(Q)
     np.testing.assert_allclose(axis_angle, np.radians(120) * np.ones(3) / np.sqrt(3), atol=1e-12)
-    snap = control_snapshot(x, 0.0, pack_params(scenario), np.array([0.0, 5.0, 0.0]))
+    snap = control_snapshot(x, 0.0, episode_arrays(scenario)[1], np.array([0.0, 5.0, 0.0]))
     np.testing.assert_allclose(Q @ snap.xi_rel[3:], [3.17, 1.39, 1.89], atol=1e-9)
     np.testing.assert_allclose(Q @ snap.xi_rel[:3], [3.105e-3, 1.397e-3, 1.891e-3], atol=1e-15)
     np.testing.assert_allclose(snap.xi[:3], 0.0, atol=1e-15)  # [D8]: follower starts non-rotating
@@ -68,10 +68,10 @@ def test_position_derivative_is_q_nu_tilde(trajectory):
 
 def test_relative_acceleration_eq28_matches_finite_difference():
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
+    p = episode_arrays(scenario)[1]
     p_f = np.array(scenario.target.position)
     from prox_env.dynamics import propagate
-    x = initial_state(scenario)
+    x = episode_arrays(scenario)[0]
     propagate(x, 0.0, 0.1, 500, U_CONST, p)  # somewhere along the way, t = 50 s
     t, h = 50.0, 0.01
     xp, xm = x.copy(), x.copy()

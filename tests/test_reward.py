@@ -103,7 +103,7 @@ def test_success_thresholds():
     ({"time_scale_s": -1.0}, "time_scale_s"),
 ])
 def test_bad_weights_name_the_field(kwargs, field):
-    with pytest.raises(ValueError, match=f"RewardWeights.{field}"):
+    with pytest.raises(ValueError, match=f"reward_weights.{field}"):
         RewardWeights(**kwargs)
 
 
@@ -127,7 +127,7 @@ def test_progress_term_telescopes_over_an_episode():
     env = gym.make("prox_env/ProxOpsPaper-v0", reward_weights=rw, tf=60.0)
     env.reset(seed=0)
     p_f = env.unwrapped.setup.p_f
-    phi0 = progress_potential(*relative_state(env.unwrapped._x, p_f), rw.to_array())
+    phi0 = progress_potential(*relative_state(env.unwrapped.state, p_f), rw.to_array())
     rng = np.random.default_rng(0)
     total, done = 0.0, False
     while not done:
@@ -135,6 +135,6 @@ def test_progress_term_telescopes_over_an_episode():
         total += info["reward_progress"]
         assert reward == sum(info[k] for k in REWARD_TERM_KEYS)
         done = terminated or truncated
-    phi1 = progress_potential(*relative_state(env.unwrapped._x, p_f), rw.to_array())
+    phi1 = progress_potential(*relative_state(env.unwrapped.state, p_f), rw.to_array())
     assert total == pytest.approx(phi1 - phi0, rel=1e-12, abs=1e-12)
     assert abs(total) > 1e-3

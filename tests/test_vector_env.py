@@ -139,14 +139,14 @@ def test_bad_inputs_raise_and_leave_the_state():
     with pytest.raises(RuntimeError, match="before reset"):
         vec.step(np.zeros((3, 6)))
     vec.reset(seed=0)
-    xs = vec._xs.copy()
+    xs = vec.states
     bad = np.zeros((3, 6))
     bad[2, 4] = np.nan
     with pytest.raises(ValueError, match=r"actions\[2\] must be finite"):
         vec.step(bad)
     with pytest.raises(ValueError, match="shape"):
         vec.step(np.zeros((2, 6)))
-    np.testing.assert_array_equal(vec._xs, xs)
+    np.testing.assert_array_equal(vec.states, xs)
     with pytest.raises(ValueError, match="reset_mask"):
         vec.reset(options={"reset_mask": [True, False, True]})
     with pytest.raises(ValueError, match="unknown reset option"):

@@ -1,0 +1,292 @@
+"""What the single env and the vector env share: ONE options schema and what it gives.
+
+* :class:`EnvOptions` is the schema of every constructor argument of
+  :class:`~prox_env.env.ProxOpsEnv` and :class:`~prox_env.vector_env.ProxOpsVectorEnv`
+  (besides render / vectorisation ones): adding an argument means adding a field here.
+  Each field's ``#:`` comment is its documentation (the envs' manual table is generated
+  from it).
+* :func:`make_setup` validates them into an :class:`EnvSetup`: the scenario as the env
+  runs it, and the kernel configuration vector of :mod:`prox_env.kernel`.
+* The spaces, the action check and the ``info`` records of a step or a reset.
+
+Scenario timing: ``control_period``, ``tf`` and ``dt`` left at None take the scenario's
+value where the scenario says it (its file, its ``base`` chain, ``scenario_overrides``,
+or a :class:`~prox_env.config.Scenario` object, which is taken as is); an unset
+control period is the env's default :data:`DEFAULT_CONTROL_PERIOD`. A keyword given
+together with a different ``scenario_overrides`` value for the same field is refused.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+
+from .actuators import wrench_limits
+from .config import Scenario, apply_overrides, explicit_paths, load_scenario, parse_overrides
+from .episode import EpisodeConditions, RandomizationRanges
+from .kernel import (C_DT, C_KEEP_OUT, C_LIMITS, C_MAX_RANGE, C_N_CTRL, C_N_SUB, C_P_F,
+                     C_PERIOD, C_RW, C_TF, CFG_SIZE, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR,
+                     O_POS_ERR, O_U_APPLIED, O_U_CMD, REWARD_COLUMNS, STATUS_NAMES,
+                     STATUS_RUNNING)
+from .observation import observation_bounds
+from .scoring import RW_SIZE, RewardWeights, is_success
+from .validation import ConfigError, Section, build_section, field_docs, real, type_name
+
+#: The env's control period (s) when neither the arguments nor the scenario set one:
+#: the action is held for 1 s (10 RK4 steps of the paper's 0.1 s), 600 steps per episode.
+DEFAULT_CONTROL_PERIOD = 1.0
+
+@dataclass(frozen=True)
+class EnvOptions(Section):
+    """The constructor arguments of the proximity-operations envs (single and vector),
+    validated. Bad values raise :class:`~prox_env.validation.ConfigError` (a
+    ``ValueError``) naming the argument."""
+
+    _PATH: ClassVar[str] = ""
+
+    #: Packaged scenario name, YAML path, or a `Scenario` (taken as is).
+    scenario: str | os.PathLike | Scenario = "paper_tf600"
+    #: Dotted-path overrides of the scenario, a dict or `["key=value", ...]` (`config.apply_overrides`); they win over the scenario file.
+    scenario_overrides: Mapping[str, Any] | Sequence[str] | None = None
+    #: Zero-order-hold period of the action (s), a whole multiple of `dt`; None: the scenario's if it sets one, else 1.0.
+    control_period: float | None = None
+    #: Final time t_f (s), a whole multiple of `control_period`; None: the scenario's (600 s).
+    tf: float | None = None
+    #: RK4 step (s); None: the scenario's (0.1 s).
+    dt: float | None = None
+    #: Reward weights and normalisation (`scoring.RewardWeights` or a dict of its fields); None: the benchmark reward.
+    reward_weights: RewardWeights | Mapping[str, float] | None = None
+    #: Episode ranges (`episode.RandomizationRanges` or a dict of its fields); None: the scenario's fixed case.
+    randomization: RandomizationRanges | Mapping[str, Any] | None = RandomizationRanges()
+    #: Radius (m) of the keep-out sphere around the leader (collision), >= 0.
+    keep_out_radius: float = 1.0
+    #: Separation (m) beyond which the episode terminates (out of range).
+    max_range: float = 5000.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scenario, (str, os.PathLike, Scenario)):
+            raise ConfigError(f"scenario must be a Scenario, a scenario name or a YAML path, "
+                              f"got {type_name(self.scenario)} {self.scenario!r}")
+        for name in ("control_period", "tf", "dt"):
+            if getattr(self, name) is not None:
+                self._norm(name, real, (">", 0.0))
+        if self.reward_weights is None:
+            object.__setattr__(self, "reward_weights", RewardWeights())
+        elif not isinstance(self.reward_weights, RewardWeights):
+            object.__setattr__(self, "reward_weights", build_section(
+                RewardWeights, self.reward_weights, "reward_weights"))
+        if self.randomization is not None and not isinstance(self.randomization,
+                                                             RandomizationRanges):
+            object.__setattr__(self, "randomization", build_section(
+                RandomizationRanges, self.randomization, "randomization"))
+        self._norm("keep_out_radius", real, (">=", 0.0))
+        self._norm("max_range", real, (">", self.keep_out_radius))
+
+    @classmethod
+    def from_kwargs(cls, kwargs: Mapping[str, Any]) -> "EnvOptions":
+        """Options from keyword arguments; an unknown one raises ``TypeError`` (as an
+        unknown keyword argument does)."""
+        unknown = sorted(set(kwargs) - set(OPTION_NAMES))
+        if unknown:
+            raise TypeError(f"unknown env argument(s) {', '.join(unknown)}; allowed: "
+                            f"{', '.join(OPTION_NAMES)}")
+        return cls(**kwargs)
+
+    def kwargs(self) -> dict[str, Any]:
+        """The options as keyword arguments (what ``EzPickle`` records)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+#: The argument names of :class:`EnvOptions`, in order.
+OPTION_NAMES = tuple(f.name for f in dataclasses.fields(EnvOptions))
+#: The options that describe the episode distribution rather than the task: an env of
+#: the fixed paper case takes every other option of a training env unchanged.
+DISTRIBUTION_OPTIONS = ("randomization",)
+
+
+def fixed_case_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``kwargs`` of an env without the options of :data:`DISTRIBUTION_OPTIONS` (the
+    paper case's evaluation env of a training env)."""
+    return {k: v for k, v in kwargs.items() if k not in DISTRIBUTION_OPTIONS}
+
+
+def options_table() -> str:
+    """The markdown table of the env arguments (name, default, description), generated
+    from :class:`EnvOptions` so the manual cannot drift from the code."""
+    docs = field_docs(EnvOptions)
+    rows = ["| Parameter | Default | Description |", "|---|---|---|"]
+    for f in dataclasses.fields(EnvOptions):
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        shown = "RandomizationRanges()" if isinstance(default, RandomizationRanges) else repr(default)
+        rows.append(f"| `{f.name}` | `{shown}` | {docs[f.name]} |")
+    return "\n".join(rows)
+
+
+@dataclass(frozen=True)
+class EnvSetup:
+    """The validated options of an env, and the kernel vector they give."""
+
+    options: EnvOptions
+    scenario: Scenario  # with integration.{dt, control_period, tf} as the env runs them
+    limits: np.ndarray  # (6,) [tau_max x3; phi_max x3]
+    p_f: np.ndarray  # (3,)
+    cfg: np.ndarray  # (CFG_SIZE,) the kernel configuration vector
+
+    @property
+    def randomization(self) -> RandomizationRanges | None:
+        return self.options.randomization
+
+    @property
+    def reward_weights(self) -> RewardWeights:
+        return self.options.reward_weights
+
+    @property
+    def keep_out_radius(self) -> float:
+        return self.options.keep_out_radius
+
+    @property
+    def max_range(self) -> float:
+        return self.options.max_range
+
+    @property
+    def n_control_steps(self) -> int:
+        return self.scenario.integration.n_control_steps
+
+
+_TIMING = (("control_period", "integration.control_period", DEFAULT_CONTROL_PERIOD),
+           ("tf", "integration.tf", None), ("dt", "integration.dt", None))
+
+
+def _run_scenario(opts: EnvOptions) -> Scenario:
+    """The scenario with the timing the env runs (module docstring)."""
+    overrides = parse_overrides(opts.scenario_overrides)
+    if isinstance(opts.scenario, Scenario):
+        base = apply_overrides(opts.scenario, overrides) if overrides else opts.scenario
+        explicit: frozenset[str] | None = None  # a Scenario object: every field is set
+    else:
+        base = load_scenario(opts.scenario, overrides)
+        explicit = explicit_paths(opts.scenario, overrides)
+    timing = {}
+    for name, path, default in _TIMING:
+        value = getattr(opts, name)
+        if value is not None:
+            if path in overrides and overrides[path] != value:
+                raise ConfigError(f"{name}={value!r} disagrees with scenario_overrides"
+                                  f"['{path}'] = {overrides[path]!r}; give one of them")
+            timing[path] = value
+        elif default is not None and explicit is not None and path not in explicit:
+            timing[path] = default
+    if not timing:
+        return base
+    try:
+        return apply_overrides(base, timing)
+    except ConfigError as exc:
+        given = ", ".join(f"{p.split('.')[-1]}={v!r}" for p, v in timing.items())
+        raise ConfigError(f"{given}: {exc}") from None
+
+
+def make_setup(options: EnvOptions | None = None, **kwargs: Any) -> EnvSetup:
+    """Validate the env's options (an :class:`EnvOptions`, or its fields as keywords)
+    into an :class:`EnvSetup`; every bad value raises ``ValueError`` naming the argument."""
+    opts = options if options is not None else EnvOptions.from_kwargs(kwargs)
+    scen = _run_scenario(opts)
+    keep_out, rmax = opts.keep_out_radius, opts.max_range
+    p_f = np.asarray(scen.target.position, dtype=float)
+    if np.linalg.norm(p_f) <= keep_out:
+        raise ConfigError(f"keep_out_radius = {keep_out:g} m must be smaller than the distance "
+                          f"of the target point p_f = {p_f.tolist()} from the leader")
+    # Every episode must start strictly between the keep-out sphere and max_range.
+    if opts.randomization is None:
+        lo = hi = np.asarray(scen.initial_relative.position, dtype=float)
+    else:
+        lo, hi = opts.randomization.position_box(scen)
+    nearest = np.linalg.norm(np.clip(0.0, lo, hi))
+    farthest = np.linalg.norm(np.maximum(np.abs(lo), np.abs(hi)))
+    if nearest <= keep_out:
+        raise ConfigError(f"keep_out_radius = {keep_out:g} m: initial positions can start "
+                          f"inside it (nearest possible X(0) at {nearest:g} m)")
+    if farthest >= rmax:
+        raise ConfigError(f"max_range = {rmax:g} m: initial positions can start beyond it "
+                          f"(farthest possible X(0) at {farthest:g} m)")
+
+    integ_s = scen.integration
+    limits = wrench_limits(scen.actuators.torque_max, scen.actuators.force_max)
+    cfg = np.empty(CFG_SIZE)
+    cfg[C_DT] = integ_s.dt
+    cfg[C_N_SUB] = integ_s.steps_per_control
+    cfg[C_PERIOD] = integ_s.control_period
+    cfg[C_TF] = integ_s.tf
+    cfg[C_N_CTRL] = integ_s.n_control_steps
+    cfg[C_KEEP_OUT] = keep_out
+    cfg[C_MAX_RANGE] = rmax
+    cfg[C_LIMITS:C_LIMITS + 6] = limits
+    cfg[C_P_F:C_P_F + 3] = p_f
+    cfg[C_RW:C_RW + RW_SIZE] = opts.reward_weights.to_array()
+    cfg.setflags(write=False)
+    return EnvSetup(options=opts, scenario=scen, limits=limits, p_f=p_f, cfg=cfg)
+
+
+def check_reset_position(setup: EnvSetup, conditions: EpisodeConditions) -> None:
+    """A pinned X(0) must start strictly between the keep-out sphere and max_range."""
+    d = float(np.linalg.norm(conditions.position))
+    if not setup.keep_out_radius < d < setup.max_range:
+        raise ValueError(f"options['position'] = {list(conditions.position)} is {d:g} m from the "
+                         f"leader: must be in ({setup.keep_out_radius:g}, {setup.max_range:g}) m")
+
+
+def make_spaces() -> tuple[spaces.Box, spaces.Box]:
+    """(observation_space, action_space) of one env."""
+    low, high = observation_bounds()
+    obs_space = spaces.Box(low=low, high=high, dtype=np.float32)
+    act_space = spaces.Box(low=-1.0, high=1.0, shape=(6,), dtype=np.float32)
+    return obs_space, act_space
+
+
+_ACTION_DTYPES = frozenset({np.dtype(np.float32), np.dtype(np.float64)})
+
+
+def as_action(action, shape: tuple[int, ...]) -> np.ndarray:
+    """``action`` as a C-contiguous float32/float64 array of ``shape`` (float64 kept as
+    is, never cast to float32), or a ValueError naming the problem."""
+    if type(action) is not np.ndarray or action.dtype not in _ACTION_DTYPES \
+            or not action.flags.c_contiguous:
+        try:
+            arr = np.asarray(action)
+            if arr.dtype not in _ACTION_DTYPES:
+                arr = arr.astype(np.float64)
+            action = np.ascontiguousarray(arr)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be a numeric array of shape {shape}, "
+                             f"got {action!r}") from None
+    if action.shape != shape:
+        raise ValueError(f"action must have shape {shape}, got {action.shape}")
+    return action
+
+
+def step_info(o: list, status: int) -> dict:
+    """The ``info`` of a step from the transition record ``o`` (as a list)."""
+    info = {"status": STATUS_NAMES[status]}
+    for key, col in INFO_COLUMNS:
+        info[key] = o[col]
+    for key, col in REWARD_COLUMNS:
+        info[key] = o[col]
+    info["u_cmd"] = np.array(o[O_U_CMD:O_U_CMD + 6])
+    info["u_applied"] = np.array(o[O_U_APPLIED:O_U_APPLIED + 6])
+    if status != STATUS_RUNNING:
+        info["metrics"] = {key: o[col] for key, col in METRIC_COLUMNS}
+        info["is_success"] = is_success(o[O_POS_ERR], o[O_ATT_ERR])
+    return info
+
+
+def reset_info(out: np.ndarray) -> dict:
+    """The ``info`` of a reset from the record ``out`` that :func:`start_record` wrote."""
+    info = {"status": STATUS_NAMES[STATUS_RUNNING]}
+    for key, col in INFO_COLUMNS:
+        info[key] = float(out[col])
+    return info

@@ -1,0 +1,253 @@
+"""The compiled transition of one control step, its record layouts and status codes.
+
+One control step is ONE compiled call, :func:`transition`, that does what
+:func:`prox_env.sim.simulate` does between two snapshots (saturate, RK4 with the
+wrench held) and then the relative state, the tracking errors, the effort, the reward
+terms and the observation, writing a small flat float64 record (``O_*`` offsets) that
+the envs unpack into ``info``. The single env calls :func:`transition` on its state;
+the vector env calls :func:`transition_batch_parallel` / :func:`transition_batch_serial`,
+which run the very same :func:`transition` on every row. The kernel reads its settings
+from one configuration vector (``C_*`` offsets, built by
+:func:`prox_env.env_setup.make_setup`) and keeps per-episode sums in an accumulator
+(``A_*``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .actuators import saturate
+from .dynamics import WORK_ROWS, rk4_step
+from .layout import FOLLOWER, LEADER, P_FOLLOWER_M, S_B, STATE_SIZE
+from .observation import encode_into
+from .relative import relative_state
+from .scoring import (METRIC_KEYS, REWARD_TERM_KEYS, RW_SIZE, effort_increment,
+                      progress_potential, reward_terms, terminal_penalty, tracking_errors)
+
+# --- episode status --------------------------------------------------------------
+STATUS_RUNNING = 0
+STATUS_TIME_LIMIT = 1  # truncated: t reached t_f
+STATUS_COLLISION = 2  # terminated: follower inside the keep-out sphere
+STATUS_OUT_OF_RANGE = 3  # terminated: follower beyond max_range
+STATUS_NON_FINITE = 4  # terminated: the state is no longer finite
+BAD_ACTION = -1  # transition refused a non-finite action (nothing changed)
+#: ``info["status"]`` strings, indexed by status code.
+STATUS_NAMES = ("running", "time_limit", "collision", "out_of_range", "non_finite")
+
+# --- kernel configuration vector (one per env; shared by all rows of a vector env) -----
+C_DT = 0  # RK4 step h (s)
+C_N_SUB = 1  # RK4 steps per control period
+C_PERIOD = 2  # control period (s)
+C_TF = 3  # t_f (s)
+C_N_CTRL = 4  # control steps per episode
+C_KEEP_OUT = 5  # keep-out radius (m)
+C_MAX_RANGE = 6  # maximum range (m)
+C_LIMITS = 7  # 6 actuator limits [tau_max x3; phi_max x3]
+C_P_F = 13  # 3, desired relative position p_f (m, leader axes)
+C_RW = 16  # RewardWeights.to_array()
+CFG_SIZE = C_RW + RW_SIZE
+
+# --- transition record (float64) -----------------------------------------------------
+O_U_CMD = 0  # 6, commanded wrench action * limits (N m, N)
+O_U_APPLIED = 6  # 6, saturated wrench actually applied (Eq. 44)
+O_ATT_ERR = 12  # ||Theta_tilde|| (deg)    -- the tracking_errors order
+O_POS_ERR = 13  # ||a|| (m)
+O_VEL_ERR = 14  # ||nu_tilde|| (m/s)
+O_ANGVEL_ERR = 15  # ||omega_tilde|| (rad/s)
+O_REWARD = 16  # the reward: sum of the six terms below, in order
+O_TERMS = 17  # 7, REWARD_TERM_KEYS order
+O_T = 24  # time at the end of the step (s)
+O_DELTA_V = 25  # running delta-v (m/s)
+O_TORQUE_IMPULSE = 26  # running torque impulse (N m s)
+OUT_SIZE = 27
+
+# --- per-episode accumulator (float64) ---------------------------------------------
+A_DELTA_V = 0  # running delta-v (m/s)
+A_TORQUE_IMPULSE = 1  # running torque impulse (N m s)
+A_POTENTIAL = 2  # progress potential Phi of the current state (scoring.progress_potential)
+ACC_SIZE = 3
+
+#: (info key, record column) of what every step and reset info holds, besides "status".
+INFO_COLUMNS = (("t", O_T), ("pos_err_m", O_POS_ERR), ("att_err_deg", O_ATT_ERR),
+                ("vel_err_mps", O_VEL_ERR), ("angvel_err_radps", O_ANGVEL_ERR),
+                ("delta_v_mps", O_DELTA_V), ("torque_impulse_Nms", O_TORQUE_IMPULSE))
+#: (info key, record column) of the reward terms, in summation order.
+REWARD_COLUMNS = tuple(zip(REWARD_TERM_KEYS, range(O_TERMS, O_TERMS + len(REWARD_TERM_KEYS))))
+#: (Table 3 key, record column) of info["metrics"], in METRIC_KEYS order.
+METRIC_COLUMNS = tuple(zip(METRIC_KEYS, (O_ATT_ERR, O_POS_ERR, O_VEL_ERR, O_ANGVEL_ERR,
+                                         O_DELTA_V, O_TORQUE_IMPULSE)))
+
+
+@njit(cache=True)
+def _separation_sq(x):
+    """||b - b0||^2 = ||X||^2 (m^2): the follower's squared distance from the leader."""
+    s = 0.0
+    for i in range(3):
+        d = x[FOLLOWER + S_B + i] - x[LEADER + S_B + i]
+        s += d * d
+    return s
+
+
+@njit(cache=True)
+def _all_finite(x):
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _write_errors(eta, xi_rel, out):
+    att, pos, vel, rate = tracking_errors(eta, xi_rel)
+    out[O_ATT_ERR] = att
+    out[O_POS_ERR] = pos
+    out[O_VEL_ERR] = vel
+    out[O_ANGVEL_ERR] = rate
+
+
+@njit(cache=True)
+def observe(x, t, cfg, obs, out):
+    """Observation and tracking errors of state ``x`` at time t (reset): writes ``obs``
+    (13,) and ``out[O_ATT_ERR:O_ANGVEL_ERR + 1]``; returns the progress potential."""
+    eta, xi_rel = relative_state(x, cfg[C_P_F:C_P_F + 3])
+    _write_errors(eta, xi_rel, out)
+    tf = cfg[C_TF]
+    encode_into(eta, xi_rel, (tf - t) / tf, obs)
+    return progress_potential(eta, xi_rel, cfg[C_RW:C_RW + RW_SIZE])
+
+
+@njit(cache=True)
+def transition(x, k, action, p, cfg, acc, obs, out):
+    """Advance the episode by control step k -> k + 1 under ``action`` (6,), in place.
+
+    The arithmetic of :func:`prox_env.sim.simulate`: u_cmd = action * limits,
+    u = sat(u_cmd) (Eq. 44), then RK4 steps of h from t_k = k * period with u held,
+    step j starting at t_k + j h (as :func:`prox_env.dynamics.propagate`). After every
+    RK4 step the separation ||X|| is checked: inside ``keep_out`` (collision), beyond
+    ``max_range``, or NaN ends the episode there (the step is cut short). Then the
+    relative state (Eq. 22, 24), the tracking errors, the effort increments (added
+    to ``acc`` (``A_*`` offsets)), the reward terms and the observation
+    (into ``obs``; left untouched if the state is not finite).
+
+    Returns the status code (``STATUS_*``), or ``BAD_ACTION`` without touching
+    anything if an action entry is not finite.
+    """
+    for i in range(6):
+        if not math.isfinite(action[i]):
+            return BAD_ACTION
+    limits = cfg[C_LIMITS:C_LIMITS + 6]
+    u_cmd = np.empty(6)
+    for i in range(6):
+        u_cmd[i] = action[i] * limits[i]
+    u = saturate(u_cmd, limits)
+    h = cfg[C_DT]
+    n_sub = int(cfg[C_N_SUB])
+    period = cfg[C_PERIOD]
+    tf = cfg[C_TF]
+    keep_out_sq = cfg[C_KEEP_OUT] * cfg[C_KEEP_OUT]
+    max_range_sq = cfg[C_MAX_RANGE] * cfg[C_MAX_RANGE]
+    t0 = k * period
+    status = STATUS_RUNNING
+    n_done = n_sub
+    work = np.empty((WORK_ROWS, STATE_SIZE))
+    for j in range(n_sub):
+        rk4_step(x, t0 + j * h, h, u, p, work)
+        d2 = _separation_sq(x)
+        if not d2 >= keep_out_sq:  # also NaN
+            status = STATUS_NON_FINITE if d2 != d2 else STATUS_COLLISION
+            n_done = j + 1
+            break
+        if d2 > max_range_sq:
+            status = STATUS_OUT_OF_RANGE
+            n_done = j + 1
+            break
+    if n_done == n_sub:  # the full period: on the control grid, as simulate's times[k + 1]
+        t1 = (k + 1) * period
+        duration = period
+    else:
+        t1 = t0 + n_done * h
+        duration = n_done * h
+    if status == STATUS_RUNNING and not _all_finite(x):
+        status = STATUS_NON_FINITE
+    rw = cfg[C_RW:C_RW + RW_SIZE]
+    if status == STATUS_NON_FINITE:
+        for i in range(4):
+            out[O_ATT_ERR + i] = np.nan
+        potential = progress_potential(np.full(6, np.inf), np.zeros(6), rw)
+    else:
+        eta, xi_rel = relative_state(x, cfg[C_P_F:C_P_F + 3])
+        _write_errors(eta, xi_rel, out)
+        encode_into(eta, xi_rel, max(tf - t1, 0.0) / tf, obs)
+        potential = progress_potential(eta, xi_rel, rw)
+    r_progress = potential - acc[A_POTENTIAL]  # potential-based shaping, telescopes
+    acc[A_POTENTIAL] = potential
+    d_dv, d_imp = effort_increment(u, p[P_FOLLOWER_M], duration)
+    acc[A_DELTA_V] += d_dv
+    acc[A_TORQUE_IMPULSE] += d_imp
+    reward, r_pos, r_att, r_vel, r_angvel, r_effort = reward_terms(
+        out[O_POS_ERR], math.radians(out[O_ATT_ERR]), out[O_VEL_ERR], out[O_ANGVEL_ERR],
+        u, limits, duration, rw)
+    if status == STATUS_RUNNING and k + 1 >= int(cfg[C_N_CTRL]):
+        status = STATUS_TIME_LIMIT
+    r_term = terminal_penalty(rw, tf - t1) if status >= STATUS_COLLISION else 0.0
+    for i in range(6):
+        out[O_U_CMD + i] = u_cmd[i]
+        out[O_U_APPLIED + i] = u[i]
+    out[O_REWARD] = reward + r_progress + r_term
+    out[O_TERMS] = r_pos
+    out[O_TERMS + 1] = r_att
+    out[O_TERMS + 2] = r_vel
+    out[O_TERMS + 3] = r_angvel
+    out[O_TERMS + 4] = r_effort
+    out[O_TERMS + 5] = r_progress
+    out[O_TERMS + 6] = r_term
+    out[O_T] = t1
+    out[O_DELTA_V] = acc[A_DELTA_V]
+    out[O_TORQUE_IMPULSE] = acc[A_TORQUE_IMPULSE]
+    return status
+
+
+def start_record(x, cfg, obs, out, acc) -> None:
+    """Observation, record and accumulator of an episode's initial state (t = 0, no
+    effort yet, the progress potential of the initial state)."""
+    acc[:] = 0.0
+    acc[A_POTENTIAL] = observe(x, 0.0, cfg, obs, out)
+    out[O_T] = out[O_DELTA_V] = out[O_TORQUE_IMPULSE] = 0.0
+
+
+@njit(cache=True)
+def first_bad_action(actions, active):
+    """Index of the first active row whose action has a non-finite entry, or -1."""
+    for i in range(actions.shape[0]):
+        if active[i]:
+            for j in range(actions.shape[1]):
+                if not np.isfinite(actions[i, j]):
+                    return i
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def transition_batch_parallel(xs, ks, actions, ps, cfg, accs, obs, outs, active, status):
+    """:func:`transition` on every active row (prange threads); k += 1.
+
+    numba's default static split (one block of rows per thread) is kept: dynamic
+    chunks (``numba.set_parallel_chunksize(8)``) measured ~25 % slower on an idle
+    2-core machine and no faster with one core busy."""
+    for i in prange(xs.shape[0]):
+        if active[i]:
+            status[i] = transition(xs[i], ks[i], actions[i], ps[i], cfg, accs[i], obs[i],
+                                   outs[i])
+            ks[i] += 1
+
+
+@njit(cache=True)
+def transition_batch_serial(xs, ks, actions, ps, cfg, accs, obs, outs, active, status):
+    """:func:`transition` on every active row (one thread); k += 1."""
+    for i in range(xs.shape[0]):
+        if active[i]:
+            status[i] = transition(xs[i], ks[i], actions[i], ps[i], cfg, accs[i], obs[i],
+                                   outs[i])
+            ks[i] += 1
