@@ -91,7 +91,8 @@ def algo_class(algo: str):
     """The SB3 class of ``algo`` (imports SB3 lazily)."""
     if algo not in ALGOS:
         raise AgentConfigError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
-    import stable_baselines3
+    from prox_env.extras import require
+    stable_baselines3 = require("stable_baselines3", f"the {algo.upper()} agent")
     return getattr(stable_baselines3, algo.upper())
 
 

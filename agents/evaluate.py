@@ -11,8 +11,6 @@ randomised episodes they are summarised by the median and the 90th percentile.
 
 from __future__ import annotations
 
-import csv
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +19,8 @@ import numpy as np
 
 import prox_env  # noqa: F401
 from prox_env.control import ControllerDiverged
+from prox_env.report import markdown_table as markdown_table_
+from prox_env.report import write_csv, write_json
 from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
 
 from .policies import make_policy
@@ -29,6 +29,23 @@ PAPER_ENV = "prox_env/ProxOpsPaper-v0"
 RANDOM_ENV = "prox_env/ProxOps-v0"
 LEADERBOARD = ("zero", "random", "tsmc", "avftc", "ppo", "sac")
 HISTORY_KEYS = ("pos_err_m", "att_err_deg")
+
+
+def make_env(env_id: str, env_kwargs: dict | None = None):
+    """``gym.make(env_id, **env_kwargs)`` of a prox_env environment, or a ValueError
+    naming the id (another env, an unknown id) or the bad argument."""
+    from prox_env.env import ProxOpsEnv
+    try:
+        env = gym.make(env_id, **(env_kwargs or {}))
+    except gym.error.Error as exc:
+        raise ValueError(f"env {env_id!r}: {exc}") from None
+    except TypeError as exc:  # an unknown env keyword
+        raise ValueError(f"env {env_id!r}: {exc}") from None
+    if not isinstance(env.unwrapped, ProxOpsEnv):
+        env.close()
+        raise ValueError(f"env {env_id!r} is not a prox_env environment; use {RANDOM_ENV} "
+                         f"or {PAPER_ENV}")
+    return env
 
 
 @dataclass
@@ -96,10 +113,12 @@ def evaluate(specs, *, env_id: str = PAPER_ENV, episodes: int = 1, seed: int = 0
     Episode i of every policy starts from ``reset(seed=seed + i)``: all policies
     face the same initial conditions.
     """
-    summaries, raw = {}, {}
+    runners = []  # every env and policy first: a bad spec or a missing extra fails at once
     for spec in specs:
-        env = gym.make(env_id, **(env_kwargs or {}))
-        policy = make_policy(spec, env, seed=seed)
+        env = make_env(env_id, env_kwargs)
+        runners.append((spec, env, make_policy(spec, env, seed=seed)))
+    summaries, raw = {}, {}
+    for spec, env, policy in runners:
         results = [run_episode(env, policy, seed + i, record=record) for i in range(episodes)]
         env.close()
         summaries[spec], raw[spec] = summarise(results), results
@@ -110,50 +129,54 @@ def markdown_table(summaries: dict, title: str = "") -> str:
     """One row per policy: return, success and the Table 3 indices."""
     heads = ["policy", "return (mean ± std)", "success",
              *(f"{METRIC_LABELS[k][1]} {METRIC_LABELS[k][2]}" for k in METRIC_KEYS)]
-    lines = [f"**{title}**", ""] if title else []
-    lines += ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
-    for name, s in summaries.items():
-        cells = [name, f"{s['return_mean']:.2f} ± {s['return_std']:.2f}",
-                 f"{100 * s['success_rate']:.0f} %"]
-        cells += [f"{s[k]:.4g}" for k in METRIC_KEYS]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    rows = [[name, f"{s['return_mean']:.2f} ± {s['return_std']:.2f}",
+             f"{100 * s['success_rate']:.0f} %", *(f"{s[k]:.4g}" for k in METRIC_KEYS)]
+            for name, s in summaries.items()]
+    return markdown_table_(heads, rows, title=title)
+
+
+CSV_HEADER = ("section", "policy", "statistic", *METRIC_KEYS, "return_mean", "return_std",
+              "success_rate")
 
 
 def write_results(out_dir, sections: dict) -> None:
     """``sections``: {section name: {policy: summary}} -> results.json / results.csv."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(sections, indent=2))
-    with open(out / "results.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["section", "policy", "statistic", *METRIC_KEYS, "return_mean", "return_std",
-                    "success_rate"])
-        for section, summaries in sections.items():
-            for name, s in summaries.items():
-                common = [s["return_mean"], s["return_std"], s["success_rate"]]
-                w.writerow([section, name, "median", *[s[k] for k in METRIC_KEYS], *common])
-                w.writerow([section, name, "p90", *[s["p90"][k] for k in METRIC_KEYS], *common])
+    write_json(out / "results.json", sections)
+    rows = []
+    for section, summaries in sections.items():
+        for name, s in summaries.items():
+            common = [s["return_mean"], s["return_std"], s["success_rate"]]
+            rows.append([section, name, "median", *[s[k] for k in METRIC_KEYS], *common])
+            rows.append([section, name, "p90", *[s["p90"][k] for k in METRIC_KEYS], *common])
+    write_csv(out / "results.csv", CSV_HEADER, rows)
 
 
 def compare(out_dir="results/leaderboard", *, episodes: int = 100, seed: int = 0,
-            policies=LEADERBOARD, progress: bool = True) -> dict:
+            policies=LEADERBOARD, progress: bool = True, plots: bool = True) -> dict:
     """The leaderboard: every policy on the paper case and on ``episodes`` randomised
-    episodes (fixed seeds); tables, results files and plots in ``out_dir``."""
-    from .plots import plot_box, plot_histories
+    episodes (fixed seeds); tables, results files and (``plots``) plots in ``out_dir``."""
+    if plots:
+        from .plots import plot_box, plot_histories
+    for spec in policies:  # every policy loads before any episode runs
+        env = make_env(PAPER_ENV)
+        make_policy(spec, env, seed=seed)
+        env.close()
     sections, raw_paper, raw_random = {}, {}, {}
     iterator = policies
     if progress:
         from tqdm import tqdm
         iterator = tqdm(policies, desc="leaderboard", unit="policy")
     for spec in iterator:
-        paper, rp = evaluate([spec], env_id=PAPER_ENV, episodes=1, seed=seed, record=True)
+        paper, rp = evaluate([spec], env_id=PAPER_ENV, episodes=1, seed=seed, record=plots)
         rand, rr = evaluate([spec], env_id=RANDOM_ENV, episodes=episodes, seed=seed)
         sections.setdefault("paper", {}).update(paper)
         sections.setdefault("randomised", {}).update(rand)
         raw_paper.update(rp)
         raw_random.update(rr)
     write_results(out_dir, sections)
-    plot_histories(raw_paper, Path(out_dir) / "paper_histories.png")
-    plot_box(raw_random, Path(out_dir) / "randomised_boxplots.png")
+    if plots:
+        plot_histories(raw_paper, Path(out_dir) / "paper_histories.png")
+        plot_box(raw_random, Path(out_dir) / "randomised_boxplots.png")
     return sections

@@ -10,7 +10,8 @@ from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
 
 
 def _pyplot():
-    import matplotlib
+    from prox_env.extras import require
+    matplotlib = require("matplotlib", "the plots (or pass --no-plots)")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt

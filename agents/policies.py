@@ -68,14 +68,15 @@ def check_env_spec(spec_path, env) -> None:
 
 def load_model(algo: str, path, env=None):
     """(SB3 model, VecNormalize statistics or None) from a run directory or zip."""
+    from .config import algo_class
+    cls = algo_class(algo)  # a missing [rl] extra fails here, before any file is read
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from .config import algo_class
     zip_path, stats_path, spec_path = _run_files(path)
     if env is not None:
         check_env_spec(spec_path, env)
     try:
-        model = algo_class(algo).load(str(zip_path), device="cpu")
+        model = cls.load(str(zip_path), device="cpu")
     except Exception as exc:  # SB3 raises assorted errors for a wrong or corrupt file
         raise PolicyLoadError(f"cannot load {algo.upper()} model {zip_path}: {exc}") from exc
     stats = None

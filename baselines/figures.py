@@ -64,6 +64,8 @@ def relative_configuration(traj):
 
 
 def _new_figure(figsize):
+    from prox_env.extras import require
+    require("matplotlib", "the figures")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -1,4 +1,4 @@
-"""The published numbers: Tables 3 and 4 of the paper (SPEC §7).
+"""The published numbers: Tables 3 and 4 of the paper (docs/model.md §7).
 
 D. Lee, G. Vukovich, H. Gui, *Adaptive variable-structure finite-time mode control
 for spacecraft proximity operations with actuator saturation*, Advances in Space

@@ -46,9 +46,6 @@ run is then recorded with ``status = "diverged"``, the message, no metrics, and
 
 from __future__ import annotations
 
-import csv
-import json
-import math
 import sys
 import time
 from dataclasses import dataclass
@@ -57,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from prox_env.config import load_scenario
+from prox_env.report import json_safe, markdown_table, write_csv, write_json
 from prox_env.control import ControllerDiverged
 from prox_env.scoring import METRIC_KEYS
 from prox_env.sim import simulate
@@ -275,13 +273,8 @@ def format_table(title: str, columns, style: str = "text") -> str:
     sub = ("published", "reproduced", "ratio")
     if style == "markdown":
         header = ["index", "unit"] + [f"{h} {s}" for h, _, _ in columns for s in sub]
-        widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
-        def line(cells):
-            return "| " + " | ".join(c.ljust(w) if i < 2 else c.rjust(w)
-                                     for i, (c, w) in enumerate(zip(cells, widths))) + " |"
-        rule = "|" + "|".join((":" + "-" * (w + 1)) if i < 2 else ("-" * (w + 1) + ":")
-                              for i, w in enumerate(widths)) + "|"
-        return "\n".join([f"**{title}**", "", line(header), rule] + [line(r) for r in body])
+        return markdown_table(header, body, align=["l", "l"] + ["r"] * (len(header) - 2),
+                              title=title, pad=True)
 
     header = ["index", "unit"] + [s for _ in columns for s in sub]
     widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
@@ -342,35 +335,14 @@ def format_tables(results: dict, style: str = "text") -> str:
 # --------------------------------------------------------------------------------------
 
 
-def _json_safe(obj):
-    """Replace non-finite floats by None, recursively (strict JSON)."""
-    if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
 CSV_FIELDS = ("run", "controller", "tf", "index", "published", "reproduced", "ratio")
 
 
 def _write_csv(path: Path, records) -> None:
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(CSV_FIELDS)
-        for rec in records:
-            for key in METRIC_KEYS:
-                pub = (rec["published"] or {}).get(key)
-                rep = (rec["metrics"] or {}).get(key)
-                w.writerow([rec["run"], rec["controller"], f"{rec['tf_s']:g}", key,
-                            "" if pub is None else repr(pub), "" if rep is None else repr(rep),
-                            "" if rec["ratio"][key] is None else repr(rec["ratio"][key])])
+    rows = [[rec["run"], rec["controller"], f"{rec['tf_s']:g}", key,
+             (rec["published"] or {}).get(key), (rec["metrics"] or {}).get(key),
+             rec["ratio"][key]] for rec in records for key in METRIC_KEYS]
+    write_csv(path, CSV_FIELDS, rows)
 
 
 def _tables_markdown(results: dict) -> str:
@@ -412,12 +384,9 @@ def reproduce(out_dir="results", progress: bool = True, figures: bool = True) ->
     ``progress``: one tqdm bar on stderr over all control steps. ``figures``: False
     skips the PNGs (matplotlib is then not imported).
     """
-    if figures:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError as exc:  # fail before the runs, not after
-            raise ImportError("the figures need matplotlib: pip install 'prox_env[plot]', "
-                              "or pass figures=False (--no-figures)") from exc
+    if figures:  # fail before the runs, not after
+        from prox_env.extras import require
+        require("matplotlib", "the figures (or pass figures=False, --no-figures)")
     t_start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -445,8 +414,6 @@ def reproduce(out_dir="results", progress: bool = True, figures: bool = True) ->
     (out / "tables.md").write_text(_tables_markdown(results), encoding="utf-8")
     results["wall_time_s"] = {"simulate": t_sim, "figures": t_fig,
                               "total": time.perf_counter() - t_start}
-    results = _json_safe(results)
-    with open(out / "results.json", "w", encoding="utf-8") as fh:
-        json.dump(results, fh, indent=2, allow_nan=False, ensure_ascii=False)
-        fh.write("\n")
+    results = json_safe(results)
+    write_json(out / "results.json", results)
     return results

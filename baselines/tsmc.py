@@ -7,7 +7,7 @@ of the relative dynamics (Eq. 28) and adds a switching term K_H sat(s, eps):
              + K G(eta) xi_rel) + K_H sat(s, eps) )                      (Eq. 37)
 
 with the NOMINAL inertia and mass in I (the plant's true ones are unknown to
-it, SPEC §3 [D3]) and the leader's twist and acceleration from the snapshot.
+it, docs/model.md §3 [D3]) and the leader's twist and acceleration from the snapshot.
 """
 
 from __future__ import annotations

@@ -1,11 +1,17 @@
-"""The ``prox-env`` command line.
+"""The ``prox-env`` command line: the one layer that knows the env library, the
+baselines and the agents.
 
-    prox-env simulate --scenario configs/paper_tf600.yaml --controller none --out run.npz [--json]
+    prox-env simulate --scenario paper_tf600 --controller none --out run.npz [--json]
+    prox-env scenario paper_tf600 [--set KEY=VALUE ...]
     prox-env bench [--json]
     prox-env reproduce [--out results] [--no-progress] [--no-figures]
     prox-env train --algo ppo|sac [--config ...] [--timesteps N] [--seed S] [--n-envs K] [--out DIR]
     prox-env evaluate --policy zero|random|tsmc|avftc|ppo[:PATH]|sac[:PATH] [...] [--episodes N]
-    prox-env compare
+    prox-env compare [--episodes N]
+
+Every failure is one line on stderr and a non-zero exit status (2: a bad argument,
+file or configuration; 1: a run that failed; 130: interrupted); ``--debug`` shows
+the traceback instead.
 """
 
 from __future__ import annotations
@@ -16,6 +22,14 @@ import sys
 
 #: ``--controller none`` is zero control (kept as an alias of ``zero``).
 NO_CONTROLLER = "none"
+
+EXIT_USAGE = 2  # bad argument, file or configuration
+EXIT_FAILED = 1  # the run itself failed (diverged, non-finite state, internal error)
+EXIT_INTERRUPTED = 130
+
+
+class RunFailed(Exception):
+    """A run that ended without a usable result; the message says how (exit status 1)."""
 
 
 def _format_metrics(metrics: dict) -> str:
@@ -31,12 +45,17 @@ def make_controller(name: str, scenario, seed: int | None = None):
     return make_baseline("zero" if name == NO_CONTROLLER else name, scenario, seed=seed)
 
 
-def cmd_simulate(args) -> int:
+def load_checked_scenario(name_or_path, overrides):
+    """A scenario with its controller settings checked (the baselines own their schema)."""
     from prox_env.baselines import check_scenario
     from prox_env.config import load_scenario
+    return check_scenario(load_scenario(name_or_path, overrides))
+
+
+def cmd_simulate(args) -> int:
     from prox_env.sim import simulate
 
-    scenario = check_scenario(load_scenario(args.scenario, args.set))
+    scenario = load_checked_scenario(args.scenario, args.set)
     controller = make_controller(args.controller, scenario, seed=args.seed)
     progress = None
     if args.progress:
@@ -55,6 +74,51 @@ def cmd_simulate(args) -> int:
         print(_format_metrics(traj.metrics))
         if args.out:
             print(f"time histories written to {args.out}")
+    return 0
+
+
+def _yaml_value(value) -> str:
+    import yaml
+    text = yaml.safe_dump(value, default_flow_style=True, allow_unicode=True, width=10**6)
+    return text.strip().removesuffix("...").strip()
+
+
+def commented_yaml(data: dict, cls, sections: dict | None = None, indent: int = 0) -> list[str]:
+    """YAML lines of ``data`` (a section dataclass ``cls`` as a dict), each field followed
+    by its ``#:`` documentation; ``sections`` maps free-form keys to their classes."""
+    from prox_env.validation import field_docs, section_type
+    docs = field_docs(cls) if cls is not None else {}
+    pad = " " * indent
+    lines = []
+    for key, value in data.items():
+        doc = f"  # {docs[key]}" if docs.get(key) else ""
+        if isinstance(value, dict) and value:
+            sub = (sections or {}).get(key) if cls is None else section_type(cls, key)
+            lines.append(f"{pad}{key}:{doc}")
+            lines += commented_yaml(value, sub, sections if cls is None and sub is None else None,
+                                    indent + 2)
+        else:
+            lines.append(f"{pad}{key}: {_yaml_value(value)}{doc}")
+    return lines
+
+
+def cmd_scenario(args) -> int:
+    """Print a scenario, every value resolved (the controllers' settings included), each
+    field with its documentation: a file to start your own scenario from."""
+    from prox_env.baselines import GammaSchedule, controller_entry, resolved_scenario_dict
+    from prox_env.baselines.settings import GAMMA_SCHEDULE_KEY
+    from prox_env.config import Scenario
+    scenario = load_checked_scenario(args.scenario, args.set)
+    data = resolved_scenario_dict(scenario)
+    controllers = data.pop("controllers")
+    classes = {name: controller_entry(name).settings for name in controllers
+               if name != GAMMA_SCHEDULE_KEY}
+    classes[GAMMA_SCHEDULE_KEY] = GammaSchedule
+    lines = [f"# scenario {scenario.name}: every value resolved (prox-env scenario)"]
+    lines += commented_yaml(data, Scenario)
+    lines.append("controllers:  # each controller's settings (prox_env.baselines), resolved")
+    lines += commented_yaml(controllers, None, classes, indent=2)
+    print("\n".join(lines))
     return 0
 
 
@@ -92,15 +156,40 @@ def cmd_reproduce(args) -> int:
     w = results["wall_time_s"]
     print(f"wall time {w['total']:.1f} s (simulate {w['simulate']:.1f} s, "
           f"figures {w['figures']:.1f} s)")
-    return 0 if all(rec["status"] == "ok" for rec in results["runs"]) else 1
+    return 0 if all(rec["status"] == "ok" for rec in results["runs"]) else EXIT_FAILED
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the usage is one ``-h`` away)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} -h)\n")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
     from prox_env.baselines import controller_names
-    parser = argparse.ArgumentParser(prog="prox-env", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
 
-    sim = sub.add_parser("simulate", help="simulate one scenario with one controller")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true",
+                        help="show the traceback of a failure instead of one line")
+    parser = _Parser(prog="prox-env", description=__doc__.splitlines()[0], parents=[common])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def add(name, **kwargs):
+        return sub.add_parser(name, parents=[common], **kwargs)
+
+    sim = add("simulate", help="simulate one scenario with one controller")
     sim.add_argument("--scenario", default="paper_tf600",
                      help="scenario YAML path or packaged name (default paper_tf600)")
     sim.add_argument("--controller", default=NO_CONTROLLER,
@@ -114,13 +203,19 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--progress", action="store_true", help="show a progress bar")
     sim.set_defaults(func=cmd_simulate)
 
-    bench = sub.add_parser("bench", help="print speed figures")
+    scen = add("scenario", help="print a scenario with every value resolved")
+    scen.add_argument("scenario", nargs="?", default="paper_tf600",
+                      help="scenario YAML path or packaged name (default paper_tf600)")
+    scen.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                      help="override a scenario field (repeatable)")
+    scen.set_defaults(func=cmd_scenario)
+
+    bench = add("bench", help="print speed figures")
     bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     bench.add_argument("--scenario", default="paper_tf600")
     bench.set_defaults(func=cmd_bench)
 
-    rep = sub.add_parser("reproduce",
-                         help="reproduce the paper's Tables 3-4 and Figs. 2-6")
+    rep = add("reproduce", help="reproduce the paper's Tables 3-4 and Figs. 2-6")
     rep.add_argument("--out", default="results",
                      help="output folder for results.json/.csv, tables.md and the PNGs "
                           "(default results)")
@@ -129,19 +224,47 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=cmd_reproduce)
 
     from .agents import add_subcommands  # train / evaluate / compare (SB3 imported lazily)
-    add_subcommands(sub)
+    add_subcommands(add)
     return parser
 
 
-def main(argv=None) -> int:
-    from prox_env.config import ConfigError
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """Exceptions that mean a bad argument, file, configuration or a missing extra."""
+    from prox_env.extras import MissingExtraError
+    return (ValueError, OSError, MissingExtraError)
 
-    args = build_parser().parse_args(argv)
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    where = f"prox-env {args.command}"
     try:
         return args.func(args)
-    except ConfigError as exc:
-        print(f"prox-env: invalid configuration: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"{where}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except RunFailed as exc:
+        if args.debug:
+            raise
+        print(f"{where}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILED
+    except _user_errors() as exc:
+        if args.debug:
+            raise
+        print(f"{where}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as exc:  # noqa: BLE001 (the CLI's last line of defence)
+        if args.debug:
+            raise
+        print(f"{where}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              f"(run with --debug for the traceback)", file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":

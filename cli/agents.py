@@ -17,23 +17,48 @@ def cmd_train(args) -> int:
     return 0
 
 
+def env_kwargs_from_args(args) -> dict:
+    """The env keyword arguments of ``--env-kwargs JSON``, ``--set`` and
+    ``--control-period`` (the last two win over the first)."""
+    kwargs = {}
+    if args.env_kwargs:
+        try:
+            kwargs = json.loads(args.env_kwargs)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"--env-kwargs must be a JSON object, e.g. "
+                             f"'{{\"randomization\": {{\"mass_factor\": [0.8, 1.2]}}}}': "
+                             f"{exc.msg} at column {exc.colno}") from None
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"--env-kwargs must be a JSON object, got {type(kwargs).__name__}")
+    if args.set:
+        overrides = kwargs.get("scenario_overrides") or {}
+        from prox_env.config import parse_overrides
+        kwargs["scenario_overrides"] = {**parse_overrides(overrides), **parse_overrides(args.set)}
+    if args.control_period is not None:
+        kwargs["control_period"] = args.control_period
+    return kwargs
+
+
 def cmd_evaluate(args) -> int:
     from pathlib import Path
 
     from prox_env.agents.evaluate import evaluate, markdown_table, write_results
-    from prox_env.agents.plots import plot_box, plot_histories
     specs = args.policy or ["avftc"]
-    env_kwargs = {} if args.control_period is None else {"control_period": args.control_period}
+    plots = not (args.no_plots or args.json)
+    if plots:  # a missing extra fails before any episode runs
+        from prox_env.agents.plots import plot_box, plot_histories
     summaries, raw = evaluate(specs, env_id=args.env, episodes=args.episodes, seed=args.seed,
-                              env_kwargs=env_kwargs, record=True)
+                              env_kwargs=env_kwargs_from_args(args), record=plots)
     out = Path(args.out)
     write_results(out, {args.env: summaries})
-    plot_histories(raw, out / "histories.png", title=f"{args.env}, seed {args.seed}")
-    if args.episodes > 1:
-        plot_box(raw, out / "boxplots.png")
-    print(f"results.json, results.csv and plots in {out}", file=sys.stderr)
+    if plots:
+        plot_histories(raw, out / "histories.png", title=f"{args.env}, seed {args.seed}")
+        if args.episodes > 1:
+            plot_box(raw, out / "boxplots.png")
+    print(f"results.json, results.csv{' and plots' if plots else ''} in {out}", file=sys.stderr)
     if args.json:
-        print(json.dumps(summaries))
+        from prox_env.report import dumps_json
+        print(dumps_json(summaries))
     else:
         print(markdown_table(summaries, title=f"{args.env}, {args.episodes} episode(s), "
                                               f"seeds {args.seed}..{args.seed + args.episodes - 1}"))
@@ -41,43 +66,61 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from prox_env.agents.evaluate import compare, markdown_table
-    sections = compare(args.out, episodes=args.episodes, seed=args.seed)
+    from prox_env.agents.evaluate import LEADERBOARD, compare, markdown_table
+    sections = compare(args.out, episodes=args.episodes, seed=args.seed,
+                       policies=tuple(args.policy or LEADERBOARD), plots=not args.no_plots)
     print(markdown_table(sections["paper"], title="Paper case (ProxOpsPaper-v0)"))
     print()
     print(markdown_table(sections["randomised"],
                          title=f"Randomised (ProxOps-v0), {args.episodes} episodes, medians"))
-    print(f"\nresults.json, results.csv and plots in {args.out}", file=sys.stderr)
+    print(f"\nresults.json, results.csv{'' if args.no_plots else ' and plots'} in {args.out}",
+          file=sys.stderr)
     return 0
 
 
-def add_subcommands(sub) -> None:
-    train = sub.add_parser("train", help="train a PPO or SAC agent")
+def add_subcommands(add) -> None:
+    """Add train / evaluate / compare; ``add(name, help=...)`` makes a subparser."""
+    from . import positive_int
+
+    train = add("train", help="train a PPO or SAC agent")
     train.add_argument("--algo", required=True, choices=ALGOS)
-    train.add_argument("--config", help="agent YAML (default configs/agents/<algo>.yaml)")
-    train.add_argument("--timesteps", type=int, help="override n_timesteps")
+    train.add_argument("--config", help="agent YAML (default: the packaged configs/agents/<algo>.yaml)")
+    train.add_argument("--timesteps", type=positive_int, help="override n_timesteps")
     train.add_argument("--seed", type=int, help="override the seed")
-    train.add_argument("--n-envs", type=int, help="override the number of parallel envs")
+    train.add_argument("--n-envs", type=positive_int, help="override the number of parallel envs")
     train.add_argument("--out", help="run directory (default runs/<algo>_seed<S>)")
     train.add_argument("--resume", help="continue from a run directory or checkpoint .zip")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(func=cmd_train)
 
-    ev = sub.add_parser("evaluate", help="evaluate policies on the same env and metrics")
+    ev = add("evaluate", help="evaluate policies on the same env and metrics")
     ev.add_argument("--policy", action="append",
-                    help="zero|random|tsmc|avftc|ppo|sac|ppo:PATH|sac:PATH (repeatable)")
-    ev.add_argument("--episodes", type=int, default=1)
+                    help="zero|random|tsmc|avftc|ppo|sac|ppo:PATH|sac:PATH (repeatable; "
+                         "default avftc)")
+    ev.add_argument("--episodes", type=positive_int, default=1)
     ev.add_argument("--seed", type=int, default=0)
-    ev.add_argument("--env", default="prox_env/ProxOpsPaper-v0")
+    ev.add_argument("--env", default="prox_env/ProxOpsPaper-v0",
+                    help="env id (default: the paper case, prox_env/ProxOpsPaper-v0; "
+                         "randomised episodes: prox_env/ProxOps-v0)")
     ev.add_argument("--control-period", type=float,
                     help="env control period in s (default: the env's, 1 s)")
+    ev.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a scenario field, e.g. --set disturbance.scale=3 (repeatable)")
+    ev.add_argument("--env-kwargs", metavar="JSON",
+                    help="env keyword arguments as a JSON object, e.g. "
+                         "'{\"randomization\": {\"inertia_factor\": [1.3, 1.6]}}'")
     ev.add_argument("--out", default="results/evaluate",
                     help="folder for results.json, results.csv and the plots")
-    ev.add_argument("--json", action="store_true", help="print one JSON object keyed by policy")
+    ev.add_argument("--json", action="store_true",
+                    help="print one JSON object keyed by policy (no plots)")
+    ev.add_argument("--no-plots", action="store_true", help="write no plots (no matplotlib needed)")
     ev.set_defaults(func=cmd_evaluate)
 
-    cmp_ = sub.add_parser("compare", help="the whole leaderboard, paper case + randomised")
-    cmp_.add_argument("--episodes", type=int, default=100)
+    cmp_ = add("compare", help="the whole leaderboard, paper case + randomised")
+    cmp_.add_argument("--episodes", type=positive_int, default=100)
     cmp_.add_argument("--seed", type=int, default=0)
+    cmp_.add_argument("--policy", action="append",
+                      help="policies to compare (repeatable; default: the whole leaderboard)")
     cmp_.add_argument("--out", default="results/leaderboard")
+    cmp_.add_argument("--no-plots", action="store_true", help="write no plots")
     cmp_.set_defaults(func=cmd_compare)

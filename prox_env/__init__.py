@@ -4,7 +4,7 @@ Importing the package registers the Gymnasium environments (the env modules
 themselves load on first ``gymnasium.make``):
 
 * ``prox_env/ProxOps-v0``: randomised episodes around the paper case;
-* ``prox_env/ProxOpsPaper-v0``: the paper's fixed case (SPEC §6).
+* ``prox_env/ProxOpsPaper-v0``: the paper's fixed case (docs/model.md §6).
 
 Both have a native vector implementation (``gymnasium.make_vec``). In a process
 that has not imported prox_env (e.g. a subprocess worker), use the id

@@ -1,6 +1,6 @@
 """Truth-model dynamics of leader and follower, and the fixed-step RK4 integrator.
 
-Compiled (numba) fast path. Each rigid body obeys (SPEC §3, Eq. 1-4, 16-19)::
+Compiled (numba) fast path. Each rigid body obeys (docs/model.md §3, Eq. 1-4, 16-19)::
 
     dR/dt = R [Omega]x,          db/dt = R nu
     J dOmega/dt = (J Omega) x Omega + M_g + tau
@@ -13,7 +13,7 @@ Eq. 68-69 disturbance evaluated at every RK4 stage time.
 
 The rigid-body term ``ad*_xi I xi`` is evaluated as ``[(J Omega) x Omega;
 m nu x Omega]``: algebraically equal, but the literal 6x6 product leaves a
-round-off torque ``-nu x (m nu)`` of ~1e-7 N m at 3 km/s (SPEC §3, numerical care).
+round-off torque ``-nu x (m nu)`` of ~1e-7 N m at 3 km/s (docs/model.md §3, numerical care).
 
 All kernels work on the flat state / parameter vectors of :mod:`prox_env.layout`
 and allocate nothing in the inner loop (gravity and disturbance return tuples),

@@ -11,7 +11,7 @@ State vector (``STATE_SIZE = 36``), one 18-block per body, leader first::
       | Omega (3, body rate, rad/s) | nu (3, body-frame velocity, m/s) ]
 
 The twist of each body is ``xi = [Omega; nu]``: angular part first, as in the
-paper (SPEC §1).
+paper (docs/model.md §1).
 
 Parameter vector (``PARAM_SIZE``): see the ``P_*`` offsets below.
 """

@@ -1,4 +1,4 @@
-"""SE(3) / SO(3) toolkit (the paper's Appendix; SPEC section 2).
+"""SE(3) / SO(3) toolkit (the paper's Appendix; docs/model.md §2).
 
 Ordering of every 6-vector in this package (the paper's, rotation FIRST):
 
@@ -310,7 +310,7 @@ def G(eta):
 
     eta_dot = G(eta) xi for h_dot = h xi^, h = exp(eta^).  With c, d as above:
     alpha = 5c/2 - 1/8 - t^2 c^2/2 (-> 1/12), beta = (3d - c^2)/2 (-> -1/720);
-    algebraically equal to SPEC's cot/csc^2 forms, but free of cancellation.
+    algebraically equal to the cot/csc^2 forms of docs/model.md §2, but free of cancellation.
     """
     alpha, beta = _g_coeffs(_norm3(eta[:3]))
     X = ad(eta)

@@ -1,6 +1,6 @@
 """Plain-numpy reference implementation of the truth model and RK4.
 
-A second, deliberately literal implementation of SPEC §3 written with 3x3
+A second, deliberately literal implementation of docs/model.md §3 written with 3x3
 matrices and ``np.cross`` straight from the equations, sharing nothing with the
 compiled kernels of :mod:`prox_env.dynamics` except the array layouts. It is the
 oracle the fast path is tested against (agreement to 1e-9 over a 600 s run)

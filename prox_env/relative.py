@@ -1,4 +1,4 @@
-"""Relative state of the follower with respect to the leader (SPEC §4, Eq. 21-28).
+"""Relative state of the follower with respect to the leader (docs/model.md §4, Eq. 21-28).
 
 With h = (g0)^-1 g = [[Q, X], [0, 1]] (Q = R0^T R, X = R0^T (b - b0): the
 follower's position in leader axes) and the desired relative configuration

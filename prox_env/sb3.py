@@ -24,7 +24,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+
+from .extras import require
+
+require("stable_baselines3", "prox_env.sb3")
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices  # noqa: E402
 
 from .vector_env import ProxOpsVectorEnv
 

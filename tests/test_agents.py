@@ -87,8 +87,9 @@ def test_evaluator_matches_the_reproduction_for_avftc():
 def test_evaluate_json_keyed_by_policy(capsys, tmp_path):
     assert main(["evaluate", "--policy", "zero", "--policy", "avftc", "--json",
                  "--env", "prox_env/ProxOpsPaper-v0", "--out", str(tmp_path)]) == 0
-    for name in ("results.json", "results.csv", "histories.png"):
+    for name in ("results.json", "results.csv"):
         assert (tmp_path / name).is_file()
+    assert not (tmp_path / "histories.png").exists()  # --json: machine output, no plots
     out = json.loads(capsys.readouterr().out)
     assert set(out) == {"zero", "avftc"}
     for s in out.values():
@@ -170,7 +171,7 @@ def test_a_diverging_controller_ends_its_episode_with_a_status():
     from prox_env.baselines import AVFTC
     from prox_env.policy_adapter import ControllerPolicy
     env = gym.make("prox_env/ProxOpsPaper-v0", control_period=0.1, tf=300.0)
-    # SPEC [D6]: with the proof's regressor at t_f = 300 s (Gamma doubled by [D11]),
+    # [D6] (docs/model.md §5): with the proof's regressor at t_f = 300 s (Gamma doubled by [D11]),
     # c2 escapes near 88 s
     controller = AVFTC.from_scenario(env.unwrapped.scenario, adaptation_regressor="psi")
     result = run_episode(env, ControllerPolicy(controller, env), seed=0)

@@ -196,7 +196,7 @@ def test_adaptive_estimates_recorded_and_bounded(runs):
 
 
 def test_estimate_escape_is_reported():
-    # SPEC §5 [D6]: with the proof's psi regressor, c2 escapes near 88 s at t_f = 300 s
+    # docs/model.md §5 [D6]: with the proof's psi regressor, c2 escapes near 88 s at t_f = 300 s
     scenario = load_scenario("paper_tf300", ["controllers.avftc.adaptation_regressor=psi"])
     with pytest.raises(ControllerDiverged, match="c2_hat escaped"):
         simulate(scenario, AVFTC.from_scenario(scenario))

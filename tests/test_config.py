@@ -106,11 +106,11 @@ def test_files_hold_spec_values(name, by):
     }[by]
     s = load_scenario(source)
     assert s.name == name
-    # SPEC §1 [D1]
+    # docs/model.md §1 [D1]
     assert s.constants.mu == 3.9860044e14
     assert s.constants.j2 == 1.08263e-3
     assert s.constants.r_earth == 6378e3
-    # SPEC §6 Table 1
+    # docs/model.md §6 Table 1
     o = s.leader.orbit
     assert (o.a, o.e, o.i_deg, o.raan_deg, o.argp_deg, o.nu_deg) == (26628e3, 0.7417, 63.4, 0.0, 90.0, 150.0)
     assert s.leader.mass == 60.7

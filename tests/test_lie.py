@@ -52,7 +52,7 @@ def _jr_inverse(eta):
 
 # ------------------------------------------------------------------ 1. G
 def test_G_matches_finite_difference_of_log():
-    """G(eta) xi = d/dt log(exp(eta^) exp(t xi^))^v at t = 0 (SPEC ground truth)."""
+    """G(eta) xi = d/dt log(exp(eta^) exp(t xi^))^v at t = 0 (the ground truth of docs/model.md §2)."""
     rng = np.random.default_rng(1)
     ths = [_unit(rng) * t for t in rng.uniform(0.0, 3.1, 40)]
     ths += [_unit(rng) * t for t in 10.0 ** rng.uniform(-9, -7, 10)]
@@ -87,7 +87,7 @@ def test_G_series_equals_block_form():
 
 
 def test_G_coefficients_against_mpmath():
-    """alpha, beta (SPEC's cot/csc^2 forms) to 1e-12 relative, both sides of the thresholds."""
+    """alpha, beta (the cot/csc^2 forms of docs/model.md §2) to 1e-12 relative, both sides of the thresholds."""
     mp = pytest.importorskip("mpmath")
     mp.mp.dps = 100
     grid = np.r_[10.0 ** np.linspace(-9, 0.5, 200), np.linspace(0.5, PI, 200),

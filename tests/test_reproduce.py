@@ -20,13 +20,13 @@ from prox_env.baselines.reproduce import (
 )
 from prox_env.scoring import METRIC_KEYS
 
-# SPEC §7, typed here independently of baselines/paper.py, in METRIC_KEYS order:
+# docs/model.md §7, typed here independently of baselines/paper.py, in METRIC_KEYS order:
 # ||Theta(tf)|| deg, ||a(tf)|| m, ||t(tf)|| m/s, ||omega(tf)|| rad/s, delta-v m/s, int||tau|| N m s
-SPEC_TABLE3 = {
+DOC_TABLE3 = {
     "avftc": (0.069, 0.030, 0.002, 7.13e-6, 18.841, 0.5214),
     "tsmc": (0.115, 0.065, 0.003, 1.32e-5, 20.514, 0.6724),
 }
-SPEC_TABLE4 = {
+DOC_TABLE4 = {
     300.0: (0.012, 0.011, 0.003, 2.03e-6, 24.94, 0.4538),
     600.0: (0.069, 0.030, 0.002, 7.13e-6, 18.841, 0.5214),
     1800.0: (0.077, 0.08, 0.002, 6.57e-6, 8.5607, 0.1339),
@@ -40,11 +40,11 @@ RUN_IDS = ("tsmc_tf600", "avftc_tf600", "avftc_tf300", "avftc_tf1800")
 
 
 def test_published_tables_match_spec():
-    assert set(PUBLISHED_TABLE3) == set(SPEC_TABLE3)
-    for name, values in SPEC_TABLE3.items():
+    assert set(PUBLISHED_TABLE3) == set(DOC_TABLE3)
+    for name, values in DOC_TABLE3.items():
         assert PUBLISHED_TABLE3[name] == dict(zip(METRIC_KEYS, values)), name
-    assert set(PUBLISHED_TABLE4) == set(SPEC_TABLE4)
-    for tf, values in SPEC_TABLE4.items():
+    assert set(PUBLISHED_TABLE4) == set(DOC_TABLE4)
+    for tf, values in DOC_TABLE4.items():
         assert PUBLISHED_TABLE4[tf] == dict(zip(METRIC_KEYS, values)), tf
     assert PUBLISHED_TABLE4[600.0] == PUBLISHED_TABLE3["avftc"]
     assert list(INDEX_LABELS) == list(METRIC_KEYS)
@@ -180,7 +180,7 @@ def test_results_csv(repro):
 
 
 def test_acceptance_avftc_beats_tsmc_and_matches_table3(repro):
-    """The issue's acceptance criteria at t_f = 600 s (SPEC §7)."""
+    """The issue's acceptance criteria at t_f = 600 s (docs/model.md §7)."""
     _, results = repro
     by_run = {r["run"]: r for r in results["runs"]}
     avftc, tsmc = by_run["avftc_tf600"]["metrics"], by_run["tsmc_tf600"]["metrics"]

@@ -1,0 +1,89 @@
+"""One writer for the tables and files of every report (``reproduce``, ``evaluate``,
+``compare``, campaigns): markdown tables, CSV and strict JSON.
+
+Strict JSON: non-finite floats become ``null`` (never the non-standard ``NaN``), numpy
+scalars become Python numbers, so every results file parses with any JSON reader.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with non-finite floats replaced by None and numpy scalars / arrays made
+    plain, recursively (dict keys become strings)."""
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def dumps_json(obj: Any, indent: int | None = None) -> str:
+    """Strict JSON text of ``obj`` (:func:`json_safe` first)."""
+    return json.dumps(json_safe(obj), indent=indent, allow_nan=False, ensure_ascii=False)
+
+
+def write_json(path: str | Path, obj: Any) -> Path:
+    """Write ``obj`` as strict, indented JSON (UTF-8, trailing newline) to ``path``."""
+    path = Path(path)
+    path.write_text(dumps_json(obj, indent=2) + "\n", encoding="utf-8")
+    return path
+
+
+def write_csv(path: str | Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> Path:
+    """Write ``rows`` under ``header`` as CSV; floats in full precision (``repr``),
+    None (and non-finite floats) as empty cells."""
+    path = Path(path)
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for row in rows:
+            writer.writerow(["" if (v is None or (isinstance(v, float) and not math.isfinite(v)))
+                             else repr(float(v)) if isinstance(v, (float, np.floating))
+                             else v for v in row])
+    return path
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]], *,
+                   align: Sequence[str] | None = None, title: str = "",
+                   pad: bool = False) -> str:
+    """A pipe table. ``align``: one of "l", "r", "c" or "" per column (default: none);
+    ``title``: a bold line above it; ``pad``: pad the cells to a common width (for
+    files read as text)."""
+    cols = len(header)
+    align = list(align) if align is not None else [""] * cols
+    cells = [list(map(str, header))] + [list(map(str, r)) for r in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(cols)] if pad else [0] * cols
+
+    def line(r):
+        out = []
+        for i, (c, w) in enumerate(zip(r, widths)):
+            out.append(c.rjust(w) if align[i] == "r" else c.ljust(w))
+        return "| " + " | ".join(out) + " |"
+
+    def rule(i, w):
+        w = max(w, 1)
+        return {"l": ":" + "-" * (w + 1), "r": "-" * (w + 1) + ":",
+                "c": ":" + "-" * w + ":"}.get(align[i], "-" * (w + 2) if pad else "---")
+
+    lines = [f"**{title}**", ""] if title else []
+    lines += [line(cells[0]), "|" + "|".join(rule(i, w) for i, w in enumerate(widths)) + "|"]
+    lines += [line(r) for r in cells[1:]]
+    return "\n".join(lines)
