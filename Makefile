@@ -7,7 +7,7 @@ PIP    := $(VENV)/bin/pip
 # torch is pinned to the CPU wheel: an unpinned torch pulls a multi-GB CUDA build.
 TORCH  := torch==2.13.0
 
-.PHONY: run test venv bench clean
+.PHONY: run test venv bench wheel-check clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ test: venv
 
 bench: venv
 	$(VENV)/bin/prox-env bench
+
+# the pip route: build the wheel, install it outside the checkout, run the README's commands
+wheel-check: venv
+	bash .ci/wheel_check.sh
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -1,28 +1,42 @@
-"""Agent training configuration: one YAML file per algorithm (rl-baselines3-zoo style).
+"""Agent training configuration: one YAML file per algorithm, in rl-baselines3-zoo's
+format, so the same file trains with ``prox-env train`` and with rl-zoo::
 
-    algo: ppo                      # ppo | sac
-    env_id: prox_env/ProxOps-v0    # training env (randomised episodes)
-    env_kwargs: {control_period: 1.0}
-    n_timesteps: 3000000
-    n_envs: 16
-    vec_env: native                # native (batched env) | subproc | dummy
-    normalize: {norm_obs: true, norm_reward: true}   # VecNormalize kwargs, or false
-    policy: MlpPolicy
-    policy_kwargs: {net_arch: [256, 256], activation_fn: tanh}
-    hyperparams: {learning_rate: 3.0e-4, n_steps: 256, ...}  # passed to the SB3 class
-    eval_env_id: prox_env/ProxOpsPaper-v0
-    eval_freq: 100000              # timesteps between evaluations
-    eval_episodes: 1
-    checkpoint_freq: 500000        # timesteps between checkpoints
-    torch_threads: 1
-    seed: 0
+    # configs/agents/ppo.yaml
+    prox_env/ProxOps-v0:            # rl-zoo's section: the env id -> hyperparameters
+      n_timesteps: 4000000
+      policy: MlpPolicy
+      n_envs: 16
+      normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}   # VecNormalize, or false
+      env_kwargs: {control_period: 1.0, reward_weights: {progress: 100.0}}
+      policy_kwargs: "dict(net_arch=[256, 256], activation_fn=nn.Tanh)"  # zoo's string
+      learning_rate: 3.0e-4         # every other key: an argument of the SB3 class
+      ...
+    prox_env:                       # what prox-env train adds (rl-zoo never reads it)
+      algo: ppo                     # ppo | sac
+      vec_env: native               # native (batched env) | subproc | dummy
+      eval_env_id: prox_env/ProxOpsPaper-v0
+      eval_freq: 100000             # timesteps between evaluations
+      eval_episodes: 1
+      checkpoint_freq: 500000       # timesteps between checkpoints
+      torch_threads: 1
+      seed: 0
 
-Unknown keys, and hyperparameters the SB3 class does not accept, fail at load
-with a message naming the key.
+    python -m rl_zoo3.train --algo ppo --env prox_env/ProxOps-v0 --gym-packages prox_env \\
+        -conf configs/agents/ppo.yaml
+
+rl-zoo reads only the env-id section (and passes ``env_kwargs`` to its training envs,
+not to its evaluation env). ``policy_kwargs`` is rl-zoo's Python expression; it is
+parsed here without ``eval`` (``dict(...)``, lists, numbers, strings and ``nn.<Name>``
+activations only). The earlier flat format (``algo:``, ``env_id:``, ``hyperparams:``
+at the top level) still loads.
+
+Unknown keys, and hyperparameters the SB3 class does not accept, fail at load with a
+message naming the key.
 """
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import inspect
 from dataclasses import dataclass, field
@@ -30,7 +44,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
+from prox_env.validation import ConfigError
 
 ALGOS = ("ppo", "sac")
 VEC_ENVS = ("native", "subproc", "dummy")
@@ -39,31 +53,54 @@ CONFIG_DIR = Path(str(resources.files("prox_env.configs") / "agents"))
 # arguments of the SB3 constructors that train() sets itself, not the YAML
 RESERVED_HYPERPARAMS = ("policy", "env", "policy_kwargs", "tensorboard_log", "verbose", "seed",
                         "device", "_init_setup_model")
+#: Keys of the env-id section that rl-zoo consumes itself (the rest go to the SB3 class).
+ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "policy_kwargs")
+#: The section of prox-env train's own settings.
+OWN_SECTION = "prox_env"
+#: Activation names of the flat format -> torch.nn classes.
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
                "silu": "SiLU"}
 
 
-class AgentConfigError(ValueError):
+class AgentConfigError(ConfigError):
     """Invalid agent configuration; the message names the key."""
 
 
 @dataclass(frozen=True)
 class AgentConfig:
+    """One training run's configuration (both file formats load into it)."""
+
+    #: SB3 algorithm.
     algo: str
+    #: Training env id (randomised episodes).
     env_id: str = "prox_env/ProxOps-v0"
+    #: Keyword arguments of the training env (``EnvOptions`` fields).
     env_kwargs: dict = field(default_factory=dict)
+    #: Total environment steps.
     n_timesteps: int = 1_000_000
+    #: Parallel envs (rows of the native vector env).
     n_envs: int = 8
+    #: native (the batched compiled env), subproc or dummy.
     vec_env: str = "native"
+    #: VecNormalize keyword arguments, or false.
     normalize: Any = field(default_factory=lambda: {"norm_obs": True, "norm_reward": True})
+    #: SB3 policy class name.
     policy: str = "MlpPolicy"
+    #: Policy keyword arguments; ``activation_fn`` a torch.nn class name.
     policy_kwargs: dict = field(default_factory=dict)
+    #: Every other constructor argument of the SB3 class.
     hyperparams: dict = field(default_factory=dict)
+    #: Env the evaluation callback selects the best model on.
     eval_env_id: str = "prox_env/ProxOpsPaper-v0"
+    #: Timesteps between evaluations.
     eval_freq: int = 100_000
+    #: Episodes per evaluation.
     eval_episodes: int = 1
+    #: Timesteps between checkpoints.
     checkpoint_freq: int = 500_000
+    #: torch threads of the training process.
     torch_threads: int = 1
+    #: Seed of the run (envs, torch, numpy).
     seed: int = 0
 
     def __post_init__(self):
@@ -78,6 +115,15 @@ class AgentConfig:
             value = getattr(self, key)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise AgentConfigError(f"{key} must be an integer >= 1, got {value!r}")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise AgentConfigError(f"seed must be an integer, got {self.seed!r}")
+        for key in ("env_id", "eval_env_id", "policy"):
+            if not isinstance(getattr(self, key), str) or not getattr(self, key):
+                raise AgentConfigError(f"{key} must be a non-empty string, "
+                                       f"got {getattr(self, key)!r}")
+        for key in ("env_kwargs", "policy_kwargs", "hyperparams"):
+            if not isinstance(getattr(self, key), dict):
+                raise AgentConfigError(f"{key} must be a mapping, got {getattr(self, key)!r}")
         if self.normalize not in (False, None) and not isinstance(self.normalize, dict):
             raise AgentConfigError(f"normalize must be a mapping of VecNormalize arguments "
                                    f"or false, got {self.normalize!r}")
@@ -85,6 +131,20 @@ class AgentConfig:
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    def to_zoo(self) -> dict:
+        """The configuration in the zoo format of this module (what ``config.yaml`` of a
+        run holds; ``load_agent_config`` reads it back)."""
+        section = {"n_timesteps": self.n_timesteps, "policy": self.policy, "n_envs": self.n_envs,
+                   "normalize": self.normalize if self.normalize else False,
+                   "env_kwargs": self.env_kwargs}
+        if self.policy_kwargs:
+            section["policy_kwargs"] = format_policy_kwargs(self.policy_kwargs)
+        section.update(self.hyperparams)
+        own = {k: getattr(self, k) for k in ("algo", "vec_env", "eval_env_id", "eval_freq",
+                                             "eval_episodes", "checkpoint_freq", "torch_threads",
+                                             "seed")}
+        return {self.env_id: section, OWN_SECTION: own}
 
 
 def algo_class(algo: str):
@@ -110,12 +170,124 @@ def check_hyperparams(algo: str, hyperparams: dict) -> None:
                                    f"{', '.join(allowed)}")
 
 
+# --------------------------------------------------------------------------------------
+# policy_kwargs: rl-zoo's expression string <-> a plain dict
+# --------------------------------------------------------------------------------------
+
+
+def parse_policy_kwargs(text: str) -> dict:
+    """A dict from rl-zoo's ``policy_kwargs`` expression, e.g.
+    ``"dict(net_arch=dict(pi=[64], vf=[64]), activation_fn=nn.Tanh, log_std_init=-1.0)"``,
+    without ``eval``: only ``dict(...)`` calls, ``{...}`` literals, lists, tuples,
+    numbers, strings, True/False/None and ``nn.<Name>`` (kept as the name ``"<Name>"``)."""
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise AgentConfigError(f"policy_kwargs is not a Python expression: {exc.msg}") from None
+    value = _literal(tree.body, text)
+    if not isinstance(value, dict):
+        raise AgentConfigError(f"policy_kwargs must be a dict(...) expression, got {text!r}")
+    return value
+
+
+def _literal(node, text):
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, str, bool,
+                                                                  type(None))):
+        return node.value
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        value = _literal(node.operand, text)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return -value
+    if isinstance(node, (ast.List, ast.Tuple)):
+        return [_literal(e, text) for e in node.elts]
+    if isinstance(node, ast.Dict):
+        return {_literal(k, text): _literal(v, text) for k, v in zip(node.keys, node.values)}
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" \
+            and not node.args:
+        return {kw.arg: _literal(kw.value, text) for kw in node.keywords}
+    if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+            and node.value.id in ("nn", "th.nn"):
+        return node.attr
+    raise AgentConfigError(f"policy_kwargs: unsupported expression {ast.unparse(node)!r} in "
+                           f"{text!r} (allowed: dict(...), lists, numbers, strings, nn.<Name>)")
+
+
+def format_policy_kwargs(kwargs: dict) -> str:
+    """rl-zoo's expression string of a policy_kwargs dict (inverse of
+    :func:`parse_policy_kwargs`; activations as ``nn.<Name>``)."""
+    def fmt(key, value):
+        if key == "activation_fn" and isinstance(value, str):
+            return f"nn.{ACTIVATIONS.get(value, value)}"
+        if isinstance(value, dict):
+            return "dict(" + ", ".join(f"{k}={fmt(k, v)}" for k, v in value.items()) + ")"
+        if isinstance(value, (list, tuple)):
+            return "[" + ", ".join(fmt(None, v) for v in value) + "]"
+        return repr(value)
+    return fmt(None, dict(kwargs))
+
+
+def resolve_policy_kwargs(policy_kwargs: dict) -> dict:
+    """Policy kwargs -> SB3's (an activation name, ``Tanh`` or the flat format's
+    ``tanh``, -> the torch.nn class)."""
+    out = dict(policy_kwargs)
+    if "activation_fn" in out and isinstance(out["activation_fn"], str):
+        import torch.nn
+        name = out["activation_fn"]
+        cls_name = ACTIVATIONS.get(name, name)
+        if not isinstance(getattr(torch.nn, cls_name, None), type):
+            raise AgentConfigError(f"policy_kwargs.activation_fn must be a torch.nn activation "
+                                   f"(e.g. nn.Tanh, nn.ReLU), got {name!r}")
+        out["activation_fn"] = getattr(torch.nn, cls_name)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Files
+# --------------------------------------------------------------------------------------
+
+
 def default_config_path(algo: str) -> Path:
     return CONFIG_DIR / f"{algo}.yaml"
 
 
+def _from_zoo(data: dict, path: Path) -> dict:
+    """AgentConfig keyword arguments of the zoo format."""
+    env_ids = [k for k in data if k != OWN_SECTION]
+    if len(env_ids) != 1:
+        raise AgentConfigError(f"{path}: expected one env-id section (rl-zoo's format) beside "
+                               f"'{OWN_SECTION}', got {env_ids or 'none'}")
+    env_id = env_ids[0]
+    section = data[env_id]
+    own = data.get(OWN_SECTION) or {}
+    if not isinstance(section, dict) or not isinstance(own, dict):
+        raise AgentConfigError(f"{path}: the sections '{env_id}' and '{OWN_SECTION}' must be "
+                               f"mappings")
+    allowed_own = {f.name for f in dataclasses.fields(AgentConfig)} - set(ZOO_KEYS) \
+        - {"env_id", "hyperparams"}
+    for key in own:
+        if key not in allowed_own:
+            raise AgentConfigError(f"{path}: unknown key '{OWN_SECTION}.{key}'; allowed: "
+                                   f"{', '.join(sorted(allowed_own))}")
+    kwargs = dict(own, env_id=env_id)
+    section = dict(section)
+    for key in ZOO_KEYS:
+        if key in section:
+            kwargs[key] = section.pop(key)
+    if isinstance(kwargs.get("policy_kwargs"), str):
+        kwargs["policy_kwargs"] = parse_policy_kwargs(kwargs["policy_kwargs"])
+    if kwargs.get("normalize") is True:
+        kwargs["normalize"] = {}  # rl-zoo's true: VecNormalize's defaults
+    if isinstance(kwargs.get("normalize"), str):
+        kwargs["normalize"] = parse_policy_kwargs(kwargs["normalize"])
+    kwargs["hyperparams"] = section
+    return kwargs
+
+
 def load_agent_config(path=None, *, algo: str | None = None) -> AgentConfig:
-    """Load ``path`` (default ``configs/agents/<algo>.yaml``) into an :class:`AgentConfig`."""
+    """Load ``path`` (default: the packaged ``configs/agents/<algo>.yaml``) into an
+    :class:`AgentConfig`; either file format (module docstring)."""
+    from prox_env.config import safe_load_yaml
+
     if algo is not None and algo not in ALGOS:
         raise AgentConfigError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
     if path is None:
@@ -125,34 +297,34 @@ def load_agent_config(path=None, *, algo: str | None = None) -> AgentConfig:
     path = Path(path)
     if not path.is_file():
         raise AgentConfigError(f"agent config not found: {path}")
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = safe_load_yaml(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise AgentConfigError(f"{path}: not a UTF-8 text file") from None
+    except Exception as exc:  # yaml errors: one line
+        raise AgentConfigError(f"{path}: invalid YAML: {' '.join(str(exc).split())}") from None
+    if data is None:
+        raise AgentConfigError(f"{path}: the file is empty; see configs/agents/ppo.yaml")
     if not isinstance(data, dict):
         raise AgentConfigError(f"{path}: top level must be a mapping")
+    if "algo" in data or "hyperparams" in data:  # the earlier flat format
+        kwargs = dict(data)
+        allowed = {f.name for f in dataclasses.fields(AgentConfig)}
+        for key in kwargs:
+            if key not in allowed:
+                raise AgentConfigError(f"{path}: unknown key {key!r}; allowed: "
+                                       f"{', '.join(sorted(allowed))}")
+    else:
+        kwargs = _from_zoo(data, path)
     if algo is not None:
-        if data.get("algo", algo) != algo:
-            raise AgentConfigError(f"{path} is a {data['algo']!r} config, not {algo!r}")
-        data["algo"] = algo
-    allowed = {f.name for f in dataclasses.fields(AgentConfig)}
-    for key in data:
-        if key not in allowed:
-            raise AgentConfigError(f"{path}: unknown key {key!r}; allowed: "
-                                   f"{', '.join(sorted(allowed))}")
+        if kwargs.get("algo", algo) != algo:
+            raise AgentConfigError(f"{path} is a {kwargs['algo']!r} config, not {algo!r}")
+        kwargs["algo"] = algo
+    if "algo" not in kwargs:
+        raise AgentConfigError(f"{path}: no algorithm: set '{OWN_SECTION}.algo'")
     try:
-        return AgentConfig(**data)
+        return AgentConfig(**kwargs)
     except AgentConfigError as exc:
         raise AgentConfigError(f"{path}: {exc}") from None
     except TypeError as exc:
         raise AgentConfigError(f"{path}: {exc}") from None
-
-
-def resolve_policy_kwargs(policy_kwargs: dict) -> dict:
-    """YAML-friendly policy kwargs -> SB3's (activation names -> torch classes)."""
-    out = dict(policy_kwargs)
-    if "activation_fn" in out and isinstance(out["activation_fn"], str):
-        import torch.nn
-        name = out["activation_fn"]
-        if name not in ACTIVATIONS:
-            raise AgentConfigError(f"policy_kwargs.activation_fn must be one of "
-                                   f"{', '.join(ACTIVATIONS)}, got {name!r}")
-        out["activation_fn"] = getattr(torch.nn, ACTIVATIONS[name])
-    return out

@@ -2,9 +2,10 @@
 
 Policy specs (``prox-env evaluate --policy ...``)::
 
-    zero | random | tsmc | avftc     the baselines, through prox_env.policy_adapter
+    zero | random | tsmc | avftc     the controller registry, through prox_env.policy_adapter
     ppo | sac                        the shipped models (agents/models/<algo>/)
-    ppo:PATH | sac:PATH              a trained run directory or model .zip
+    ppo:PATH | sac:PATH              a run directory of prox-env train or of rl-zoo
+                                     (logs/ppo/prox_env-ProxOps-v0_1), or a model .zip
 
 Each resolves to an object with SB3's ``predict(observation, state=None,
 episode_start=None, deterministic=True) -> (action, state)``.
@@ -26,16 +27,50 @@ class PolicyLoadError(ValueError):
     """A policy spec or model file that cannot be used; the message says why."""
 
 
+def _zoo_stats(folder: Path):
+    """(vecnormalize.pkl or None, rl-zoo config.yml or None) of an rl-zoo run folder: the
+    zoo keeps them in a subfolder named after the env (``prox_env-ProxOps-v0/``)."""
+    for sub in sorted(p for p in folder.iterdir() if p.is_dir()):
+        config = sub / "config.yml"
+        if config.is_file():
+            stats = sub / "vecnormalize.pkl"
+            return (stats if stats.is_file() else None), config
+    return None, None
+
+
+def _zoo_normalizes(config_yml: Path) -> bool:
+    """Whether an rl-zoo run's config.yml asks for VecNormalize (the zoo writes it with
+    Python tags, so it is scanned as text rather than loaded)."""
+    text = config_yml.read_text(encoding="utf-8", errors="replace")
+    for line in text.splitlines():
+        stripped = line.strip().lstrip("- ").strip()
+        if stripped.startswith("normalize"):
+            rest = stripped.split(":", 1)[-1].strip() if ":" in stripped else ""
+            return rest.lower() not in ("false", "null", "none", "'false'")
+    return False
+
+
 def _run_files(path: Path):
-    """(model zip, vecnormalize.pkl or None, env_spec.json or None) of a run dir or zip."""
+    """(model zip, vecnormalize.pkl or None, env_spec.json or None) of a run directory
+    (prox-env train's, or rl-zoo's ``logs/<algo>/<env>_<n>/``) or a model zip.
+
+    A model trained with observation normalisation is never loaded without it: if the
+    run says it normalised (an rl-zoo config.yml with ``normalize``) but the statistics
+    are missing, a PolicyLoadError says so."""
     path = Path(path)
+    zoo_config = None
     if path.is_dir():
-        for name in ("model.zip", "best/best_model.zip", "best_model.zip"):
+        zoo_stats, zoo_config = _zoo_stats(path)
+        names = ["model.zip", "best/best_model.zip"]
+        if zoo_config is not None:  # rl-zoo: the final model is <env name>.zip
+            names.append(f"{zoo_config.parent.name}.zip")
+        names.append("best_model.zip")
+        for name in names:
             if (path / name).is_file():
                 zip_path = path / name
                 break
         else:
-            raise PolicyLoadError(f"no model.zip in {path}")
+            raise PolicyLoadError(f"no model in {path} (looked for {', '.join(names)})")
     elif path.is_file():
         zip_path = path
     elif path.with_suffix(".zip").is_file():
@@ -48,6 +83,17 @@ def _run_files(path: Path):
             stats = folder / "vecnormalize.pkl"
         if spec is None and (folder / "env_spec.json").is_file():
             spec = folder / "env_spec.json"
+    if stats is None:
+        if zoo_config is None:
+            _, zoo_config = _zoo_stats(zip_path.parent)
+        if zoo_config is not None:
+            stats = zoo_config.parent / "vecnormalize.pkl"
+            if not stats.is_file():
+                if _zoo_normalizes(zoo_config):
+                    raise PolicyLoadError(
+                        f"{zoo_config} says the model was trained with observation "
+                        f"normalisation, but {stats} is missing: refusing to run it without")
+                stats = None
     return zip_path, stats, spec
 
 

@@ -86,7 +86,7 @@ def train(cfg: AgentConfig, out_dir, *, resume=None, progress_bar: bool = True,
         model = cls(cfg.policy, train_env, policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs),
                     tensorboard_log=str(out / "tb"), seed=cfg.seed, verbose=verbose,
                     device="cpu", **cfg.hyperparams)
-    (out / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    (out / "config.yaml").write_text(yaml.safe_dump(cfg.to_zoo(), sort_keys=False))
     (out / "env_spec.json").write_text(json.dumps(env_spec_record(cfg.env_id, cfg.env_kwargs),
                                                   indent=2))
     t0 = time.perf_counter()

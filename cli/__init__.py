@@ -125,7 +125,7 @@ def cmd_scenario(args) -> int:
 def cmd_bench(args) -> int:
     from .bench import BENCH_UNITS, run_benchmarks
 
-    figures = run_benchmarks(args.scenario)
+    figures = run_benchmarks(args.scenario, quick=args.quick)
     if args.json:
         print(json.dumps(figures))
     else:
@@ -213,6 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = add("bench", help="print speed figures")
     bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     bench.add_argument("--scenario", default="paper_tf600")
+    bench.add_argument("--quick", action="store_true",
+                       help="about 20x fewer steps: a smoke run, rougher figures")
     bench.set_defaults(func=cmd_bench)
 
     rep = add("reproduce", help="reproduce the paper's Tables 3-4 and Figs. 2-6")
@@ -226,6 +228,12 @@ def build_parser() -> argparse.ArgumentParser:
     from .agents import add_subcommands  # train / evaluate / compare (SB3 imported lazily)
     add_subcommands(add)
     return parser
+
+
+def _run_failures() -> tuple[type[BaseException], ...]:
+    """Exceptions that mean the run itself failed (exit status 1, no traceback)."""
+    from prox_env.control import ControllerDiverged
+    return (RunFailed, ControllerDiverged)
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
@@ -249,7 +257,7 @@ def main(argv=None) -> int:
             raise
         print(f"{where}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except RunFailed as exc:
+    except _run_failures() as exc:
         if args.debug:
             raise
         print(f"{where}: {_one_line(exc)}", file=sys.stderr)

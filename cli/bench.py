@@ -115,15 +115,18 @@ BENCH_UNITS = {
 }
 
 
-def run_benchmarks(scenario_name: str = "paper_tf600") -> dict:
-    """All figures of ``prox-env bench`` in one dict."""
+def run_benchmarks(scenario_name: str = "paper_tf600", quick: bool = False) -> dict:
+    """All figures of ``prox-env bench`` in one dict. ``quick``: about 20x fewer steps
+    (a smoke run; the figures are then rougher)."""
     scenario = load_scenario(scenario_name)
     figures = {}
-    figures.update(bench_integrator(scenario))
+    figures.update(bench_integrator(scenario, numpy_steps=30, fast_steps=10_000) if quick
+                   else bench_integrator(scenario))
     figures.update(bench_paper_run(scenario))
     from prox_env.baselines import make_controller  # the CLI layer may know the baselines
     for name in ("avftc", "tsmc"):
         figures.update(bench_paper_run(scenario, lambda n=name: make_controller(n, scenario),
                                        key=f"{name}_paper_run_s"))
-    figures.update(bench_env())
+    figures.update(bench_env(steps=1000, num_envs=16, vec_steps=20, pendulum_steps=1000)
+                   if quick else bench_env())
     return figures

@@ -134,7 +134,7 @@ def test_missing_model_file(tmp_path):
     env = gym.make("prox_env/ProxOpsPaper-v0")
     with pytest.raises(PolicyLoadError, match="model file not found"):
         make_policy(f"ppo:{tmp_path / 'nothing.zip'}", env)
-    with pytest.raises(PolicyLoadError, match="no model.zip"):
+    with pytest.raises(PolicyLoadError, match="no model in"):
         make_policy(f"sac:{tmp_path}", env)
     with pytest.raises(PolicyLoadError, match="unknown policy 'pid'"):
         make_policy("pid", env)

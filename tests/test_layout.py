@@ -1,0 +1,113 @@
+"""The layers of the project (ARCHITECTURE): the env library imports nothing above it,
+the baselines nothing above them, the agents not the CLI; no generic top-level import
+names; a fresh worker process resolves the env ids by the ``module:id`` form."""
+
+import ast
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+#: folder -> (import name, import names it must not use)
+LAYERS = {
+    "prox_env": ("prox_env", ("prox_env.baselines", "prox_env.agents", "prox_env.cli")),
+    "baselines": ("prox_env.baselines", ("prox_env.agents", "prox_env.cli")),
+    "agents": ("prox_env.agents", ("prox_env.cli",)),
+    "cli": ("prox_env.cli", ()),
+}
+GENERIC_NAMES = ("baselines", "agents", "cli", "configs")
+
+
+def imports_of(path: Path, package: str) -> set[str]:
+    """Absolute module names imported by ``path`` (relative imports resolved inside
+    ``package``), at any depth (function-level imports included)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    mod_parts = package.split(".")
+    if path.name != "__init__.py":
+        mod_parts = mod_parts + [path.stem]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = mod_parts[:len(mod_parts) - node.level] if path.name != "__init__.py" \
+                    else mod_parts[:len(mod_parts) - node.level + 1]
+                name = ".".join(base + ([node.module] if node.module else []))
+            else:
+                name = node.module
+            out.add(name)
+            out |= {f"{name}.{a.name}" for a in node.names}
+    return out
+
+
+@pytest.mark.parametrize("folder", list(LAYERS))
+def test_no_import_goes_up_a_layer(folder):
+    package, forbidden = LAYERS[folder]
+    bad = []
+    for path in sorted((ROOT / folder).glob("*.py")):
+        for name in imports_of(path, package):
+            if any(name == f or name.startswith(f + ".") for f in forbidden):
+                bad.append(f"{path.relative_to(ROOT)} imports {name}")
+            if name.split(".")[0] in GENERIC_NAMES:
+                bad.append(f"{path.relative_to(ROOT)} imports the generic top-level {name}")
+    assert not bad, "\n".join(bad)
+
+
+def test_tests_use_the_installed_names():
+    bad = [f"{p.name} imports {n}" for p in (ROOT / "tests").glob("*.py")
+           for n in imports_of(p, "tests") if n.split(".")[0] in GENERIC_NAMES]
+    assert not bad, bad
+
+
+def test_installed_under_one_import_name():
+    import prox_env.agents
+    import prox_env.baselines
+    import prox_env.cli
+    for mod, folder in ((prox_env.baselines, "baselines"), (prox_env.agents, "agents"),
+                        (prox_env.cli, "cli")):
+        assert Path(mod.__file__).resolve().parent.name == folder
+
+
+def _run_fresh(code: str, **env) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter that has NOT imported prox_env, started from a
+    directory outside the checkout."""
+    import os
+    full_env = {**os.environ, **env}
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                          text=True, timeout=300, cwd="/", env=full_env)
+
+
+def test_fresh_process_resolves_the_module_id_form():
+    # as an RLlib env runner or an AsyncVectorEnv worker does: gym.make by a string id
+    done = _run_fresh("""
+        import gymnasium as gym, sys
+        assert "prox_env" not in sys.modules
+        try:
+            gym.make("prox_env/ProxOps-v0")
+        except gym.error.NamespaceNotFound:
+            print("plain id: namespace not found")
+        env = gym.make("prox_env:prox_env/ProxOps-v0")
+        obs, _ = env.reset(seed=0)
+        print("module:id form:", obs.shape)
+    """, NUMBA_NUM_THREADS="1")
+    assert done.returncode == 0, done.stderr
+    assert "plain id: namespace not found" in done.stdout
+    assert "module:id form: (13,)" in done.stdout
+
+
+def test_async_vector_env_spawned_workers():
+    done = _run_fresh("""
+        import gymnasium as gym
+        envs = gym.vector.AsyncVectorEnv(
+            [lambda: gym.make("prox_env:prox_env/ProxOps-v0") for _ in range(2)], context="spawn")
+        obs, _ = envs.reset(seed=0)
+        obs, *_ = envs.step(envs.action_space.sample())
+        print("async", obs.shape)
+        envs.close()
+    """, NUMBA_NUM_THREADS="1")
+    assert done.returncode == 0, done.stderr
+    assert "async (2, 13)" in done.stdout
