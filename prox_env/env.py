@@ -25,6 +25,7 @@ from .kernel import (ACC_SIZE, O_ATT_ERR, O_POS_ERR, O_REWARD, O_T, OUT_SIZE,
 from .layout import STATE_SIZE
 from .observation import OBS_SIZE, observation_table
 from .relative import control_snapshot, relative_pose
+from .scoring import reward_weights_table
 
 
 class ProxOpsEnv(gym.Env, utils.EzPickle):
@@ -77,19 +78,21 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     r = −(Δt/T)·[w_a c(‖a‖) + w_Θ c(‖Θ̃‖) + w_ν c(‖ν̃‖) + w_ω c(‖ω̃‖) + w_u ‖u/limits‖²/6]
         + [Φ(s_{k+1}) − Φ(s_k)] + r_terminal,
 
-    c(e) = min(1, log1p(e/s)/log1p(E/s)), with the errors at the end of the step,
-    resolution scales s = 1 cm, 1 mrad, 1 mm/s, 1e-5 rad/s, saturations
-    E = 10 km, π rad, 100 m/s, 1 rad/s, weights w = 2, 1, 0.1, 0.1 and w_u = 0.1,
-    T = 1 s (all fields of `RewardWeights`). Every term lies in [−wΔt/T, 0]: dense,
-    bounded, and the return does not depend on the control period. The optional
-    progress term (off by default, `RewardWeights.progress` = w_p) is potential-based
-    shaping with Φ = −w_p[c_Θ(‖Θ̃ + T_p ω̃‖) + g_p c_a(‖β̃ + T_p ν̃‖)], T_p = 50 s:
-    it telescopes to Φ(s_end) − Φ(s_0) over an episode; the shipped agents train with
-    w_p = 100, g_p = 10. On a physical termination
+    c(e) = min(1, log1p(e/s)/log1p(E/s)), with the errors at the end of the step and
+    the resolution scales s, saturations E, weights w and time scale T of
+    `RewardWeights` (table below). Every term lies in [−wΔt/T, 0]: dense, bounded, and
+    the return does not depend on the control period. The optional progress term (off
+    by default, `RewardWeights.progress` = w_p) is potential-based shaping with
+    Φ = −w_p[c_Θ(‖Θ̃ + T_p ω̃‖) + g_p c_a(‖β̃ + T_p ν̃‖)]: it telescopes to
+    Φ(s_end) − Φ(s_0) over an episode; the shipped agents train with it on (their
+    configs name the values). On a physical termination
     r_terminal = −w_terminal·(Σw + w_u)·(t_f − t)/T (the worst return the remaining
-    time could give; w_terminal = 1) is charged once, so crashing never pays. `info` carries each term (`reward_pos`, `reward_att`,
-    `reward_vel`, `reward_angvel`, `reward_effort`, `reward_progress`,
-    `reward_terminal`); they sum, in this order, exactly to the reward.
+    time could give) is charged once, so crashing never pays. `info` carries each term
+    (`reward_pos`, `reward_att`, `reward_vel`, `reward_angvel`, `reward_effort`,
+    `reward_progress`, `reward_terminal`); they sum, in this order, exactly to the
+    reward.
+
+<<REWARD_TABLE>>
 
     ## Starting State
     `ProxOpsPaper-v0`: Table 2, X(0) = [500, 500, 300] m, Ẋ(0) = [3.17, 1.39, 1.89] m/s,
@@ -275,7 +278,8 @@ def _indent(text: str, n: int = 4) -> str:
 
 ProxOpsEnv.__doc__ = (ProxOpsEnv.__doc__
                       .replace("<<OBSERVATION_TABLE>>", _indent(observation_table()))
-                      .replace("<<ARGUMENTS_TABLE>>", _indent(options_table())))
+                      .replace("<<ARGUMENTS_TABLE>>", _indent(options_table()))
+                      .replace("<<REWARD_TABLE>>", _indent(reward_weights_table())))
 # The keyword arguments of the options schema, for help() and IDEs.
 ProxOpsEnv.__init__.__signature__ = inspect.Signature(
     [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]

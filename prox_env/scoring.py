@@ -212,6 +212,18 @@ class RewardWeights(Section):
             self.progress_translation_gain])
 
 
+def reward_weights_table() -> str:
+    """The markdown table of the :class:`RewardWeights` fields (default, meaning),
+    generated from the dataclass: the one source of the env manual's table."""
+    from .validation import field_docs
+
+    docs = field_docs(RewardWeights)
+    rows = ["| Field | Default | Meaning |", "|---|---|---|"]
+    for f in dataclasses.fields(RewardWeights):
+        rows.append(f"| `{f.name}` | {f.default:g} | {docs[f.name]} |")
+    return "\n".join(rows)
+
+
 @njit(cache=True)
 def error_cost(e, s, e_sat):
     """c = min(1, log1p(e / s) / log1p(E / s)) in [0, 1]; a non-finite error costs 1."""
