@@ -33,7 +33,7 @@ from prox_env.control import ControllerDiverged
 from prox_env.relative import ControlSnapshot
 
 from .settings import scheduled_gains
-from .sliding import R_RANGE, Vec6, sliding_variable
+from .sliding import MAX_GAIN, R_RANGE, Vec6, sliding_variable
 
 BOUNDARY_CORLESS_LEITMANN = 0  # switch on gamma ||s|| vs eps, inner branch gamma^2 s / eps
 BOUNDARY_LITERAL = 1  # switch on ||s|| vs eps as printed, inner branch gamma s / eps
@@ -91,10 +91,10 @@ class AVFTCGains(Section):
     def __post_init__(self) -> None:
         self._norm("r", real, *R_RANGE)
         for name in ("gamma", "p", "l"):
-            self._norm(name, vector, 6, (">", 0.0))
-        self._norm("rho", real, (">", 1.0))
+            self._norm(name, vector, 6, (">", 0.0), ("<=", MAX_GAIN))
+        self._norm("rho", real, (">", 1.0), ("<=", MAX_GAIN))
         for name in ("rho1", "rho2", "epsilon", "k1_0", "k2_0", "c1_0", "c2_0", "estimate_limit"):
-            self._norm(name, positive)
+            self._norm(name, real, (">", 0.0), ("<=", 1e300 if name == "estimate_limit" else MAX_GAIN))
         self._norm("boundary_layer", choice, BOUNDARY_LAYERS)
         self._norm("adaptation_regressor", choice, ADAPTATION_REGRESSORS)
 

@@ -15,7 +15,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from prox_env.validation import Section, choice, positive
+from prox_env.validation import Section, choice, positive, real
 
 #: The schedules: "inverse_tf" (Γ · t_ref / t_f, the default) or "fixed" (Γ as given).
 GAMMA_SCHEDULE_MODES = ("inverse_tf", "fixed")
@@ -34,7 +34,7 @@ class GammaSchedule(Section):
 
     def __post_init__(self) -> None:
         self._norm("mode", choice, GAMMA_SCHEDULE_MODES)
-        self._norm("t_ref", positive)
+        self._norm("t_ref", real, (">", 0.0), ("<=", 1e7))
 
     def scale(self, tf: float) -> float:
         """Factor applied to Γ for flight time ``tf`` (s): t_ref / tf ("inverse_tf") or 1

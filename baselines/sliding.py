@@ -11,6 +11,9 @@ from prox_env.validation import Bound
 #: 0 < r < 1: the range of the sliding-surface exponent of both controllers (Eq. 35).
 R_RANGE: tuple[Bound, Bound] = ((">", 0.0), ("<", 1.0))
 Vec6 = tuple[float, float, float, float, float, float]
+#: Largest value of any gain, boundary-layer width or initial estimate (beyond it the
+#: laws' products overflow float64 within a step).
+MAX_GAIN = 1e9
 
 
 @njit(cache=True)

@@ -25,7 +25,7 @@ from prox_env.validation import Section, positive, real, vector
 from prox_env.dynamics import gravity_inputs
 from prox_env.relative import ControlSnapshot, inverse_relative_adjoint
 
-from .sliding import R_RANGE, Vec6, sliding_variable, terminal_gain
+from .sliding import MAX_GAIN, R_RANGE, Vec6, sliding_variable, terminal_gain
 from .settings import scheduled_gains
 
 
@@ -49,10 +49,10 @@ class TSMCGains(Section):
 
     def __post_init__(self) -> None:
         self._norm("r", real, *R_RANGE)
-        self._norm("gamma", vector, 6, (">", 0.0))
-        self._norm("k_h", vector, 6, (">", 0.0))
-        self._norm("epsilon", positive)
-        self._norm("delta", positive)
+        self._norm("gamma", vector, 6, (">", 0.0), ("<=", MAX_GAIN))
+        self._norm("k_h", vector, 6, (">", 0.0), ("<=", MAX_GAIN))
+        self._norm("epsilon", real, (">", 0.0), ("<=", MAX_GAIN))
+        self._norm("delta", real, (">", 0.0), ("<", 1.0))
 
 
 @njit(cache=True)

@@ -83,6 +83,30 @@ class ScenarioNotFoundError(ConfigError, FileNotFoundError):
 
 _GT0: Bound = (">", 0.0)
 
+# Ranges where the code is valid (far beyond any spacecraft this benchmark models, and
+# well inside what float64, the integrator and the memory of one run can take). A value
+# outside its range is refused at load with the field and the range.
+#: Largest |mass| (kg) and |inertia entry| (kg·m^2) of either body.
+MAX_MASS_KG = 1e7
+MAX_INERTIA = 1e9
+#: Largest |position| (m) of the initial relative state and of the target.
+MAX_RELATIVE_POSITION_M = 1e6
+#: Largest |velocity| (m/s) of the initial relative state.
+MAX_RELATIVE_VELOCITY_MPS = 1e4
+#: Largest uncertainty factor of the true inertia or mass over the nominal one.
+MAX_UNCERTAINTY_FACTOR = 100.0
+#: Bounds of the RK4 step (s) and of the number of steps one run may take: beyond them
+#: the arithmetic of t = k * dt loses the step (too small) or a run's histories exceed
+#: memory (too many steps; simulate records every control step).
+MIN_DT_S, MAX_DT_S = 1e-4, 10.0
+MAX_STEPS_PER_CONTROL = 100_000
+MAX_CONTROL_STEPS = 1_000_000
+MAX_RK4_STEPS = 100_000_000
+#: The largest rotation (rad) a body may turn in one RK4 step, ||Omega|| * dt: the
+#: attitude integrator resolves rates up to this (docs/model.md §3); faster initial
+#: rates are refused at load.
+MAX_ROTATION_PER_STEP_RAD = 0.5
+
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
@@ -106,9 +130,9 @@ class Constants(Section):
     r_earth: float = 6378000.0
 
     def __post_init__(self) -> None:
-        self._norm("mu", positive)
-        self._norm("j2", real, (">=", 0.0))
-        self._norm("r_earth", positive)
+        self._norm("mu", real, (">", 0.0), ("<=", 1e17))
+        self._norm("j2", real, (">=", 0.0), ("<=", 0.1))
+        self._norm("r_earth", real, (">", 0.0), ("<=", 1e8))
 
 
 @dataclass(frozen=True)
@@ -131,17 +155,21 @@ class OrbitElements(Section):
     nu_deg: float = 150.0
 
     def __post_init__(self) -> None:
-        self._norm("a", positive)
+        self._norm("a", real, (">", 0.0), ("<=", 1e10))
         self._norm("e", real, (">=", 0.0), ("<", 1.0))
         self._norm("i_deg", real, (">=", 0.0), ("<=", 180.0))
-        self._norm("raan_deg", real)
-        self._norm("argp_deg", real)
-        self._norm("nu_deg", real)
+        for name in ("raan_deg", "argp_deg", "nu_deg"):
+            self._norm(name, real, (">=", -360.0), ("<=", 360.0))
 
     @property
     def perigee_radius(self) -> float:
         """Perigee radius a(1 − e) (m)."""
         return self.a * (1.0 - self.e)
+
+    @property
+    def initial_radius(self) -> float:
+        """Radius at t = 0, a(1 − e²)/(1 + e cos ν) (m)."""
+        return self.a * (1.0 - self.e ** 2) / (1.0 + self.e * math.cos(math.radians(self.nu_deg)))
 
 
 @dataclass(frozen=True)
@@ -165,10 +193,10 @@ class Leader(Section):
 
     def __post_init__(self) -> None:
         self._norm_sections()
-        self._norm("mass", positive)
-        self._norm("inertia", matrix3)
+        self._norm("mass", real, (">", 0.0), ("<=", MAX_MASS_KG))
+        self._norm("inertia", matrix3, (">=", -MAX_INERTIA), ("<=", MAX_INERTIA))
         check_inertia(self._path("inertia"), self.inertia)
-        self._norm("attitude_rotvec", vector, 3)
+        self._norm("attitude_rotvec", vector, 3, (">=", -100.0), ("<=", 100.0))
         self._norm("angular_velocity", optional_vector, 3, "auto")
 
 
@@ -189,19 +217,19 @@ class Follower(Section):
     mass_factor: float = 1.1
 
     def __post_init__(self) -> None:
-        self._norm("mass_nominal", positive)
-        self._norm("inertia_nominal", matrix3)
+        self._norm("mass_nominal", real, (">", 0.0), ("<=", MAX_MASS_KG))
+        self._norm("inertia_nominal", matrix3, (">=", -MAX_INERTIA), ("<=", MAX_INERTIA))
         check_inertia(self._path("inertia_nominal"), self.inertia_nominal)
         if is_sequence(self.inertia_factor):
-            self._norm("inertia_factor", matrix3, _GT0)
+            self._norm("inertia_factor", matrix3, _GT0, ("<=", MAX_UNCERTAINTY_FACTOR))
         else:
-            self._norm("inertia_factor", positive)
+            self._norm("inertia_factor", real, _GT0, ("<=", MAX_UNCERTAINTY_FACTOR))
         check_inertia(
             self._path("inertia_factor"),
             self.inertia_true,
             " (true inertia = inertia_factor * inertia_nominal)",
         )
-        self._norm("mass_factor", positive)
+        self._norm("mass_factor", real, _GT0, ("<=", MAX_UNCERTAINTY_FACTOR))
 
     @property
     def inertia_true(self) -> np.ndarray:
@@ -232,10 +260,11 @@ class InitialRelative(Section):
     angular_velocity: Vec3 = (3.105e-3, 1.397e-3, 1.891e-3)
 
     def __post_init__(self) -> None:
-        self._norm("position", vector, 3)
+        p, v = MAX_RELATIVE_POSITION_M, MAX_RELATIVE_VELOCITY_MPS
+        self._norm("position", vector, 3, (">=", -p), ("<=", p))
         self._norm("attitude_angle_deg", real, (">=", 0.0), ("<=", 180.0))
         self._norm("attitude_axis", nonzero_vector, 3)
-        self._norm("velocity", vector, 3)
+        self._norm("velocity", vector, 3, (">=", -v), ("<=", v))
         self._norm("angular_velocity", vector, 3)
 
 
@@ -249,7 +278,8 @@ class Target(Section):
     position: Vec3 = (0.0, 5.0, 0.0)
 
     def __post_init__(self) -> None:
-        self._norm("position", vector, 3)
+        p = MAX_RELATIVE_POSITION_M
+        self._norm("position", vector, 3, (">=", -p), ("<=", p))
 
 
 @dataclass(frozen=True)
@@ -264,8 +294,8 @@ class Actuators(Section):
     force_max: float = 5.67
 
     def __post_init__(self) -> None:
-        self._norm("torque_max", positive)
-        self._norm("force_max", positive)
+        self._norm("torque_max", real, _GT0, ("<=", 1e3))
+        self._norm("force_max", real, _GT0, ("<=", 1e5))
 
 
 @dataclass(frozen=True)
@@ -283,8 +313,8 @@ class Disturbance(Section):
 
     def __post_init__(self) -> None:
         self._norm("enabled", boolean)
-        self._norm("scale", real, (">=", 0.0))
-        self._norm("phase", real)
+        self._norm("scale", real, (">=", 0.0), ("<=", 1e6))
+        self._norm("phase", real, (">=", -1e9), ("<=", 1e9))
 
 
 @dataclass(frozen=True)
@@ -310,19 +340,26 @@ class Integration(Section):
 
     _PATH: ClassVar[str] = "integration"
 
-    #: RK4 step (s).
+    #: RK4 step (s), in [1e-4, 10].
     dt: float = 0.1
-    #: Control (zero-order hold) period (s); a whole multiple of dt within 1e-9 relative.
+    #: Control (zero-order hold) period (s); a whole multiple of dt within 1e-9 relative,
+    #: at most 100,000 RK4 steps.
     control_period: float = 0.1
-    #: Final time t_f (s); a whole multiple of control_period (paper: 300, 600, 1800).
+    #: Final time t_f (s); a whole multiple of control_period (paper: 300, 600, 1800), at
+    #: most 1,000,000 control steps and 1e8 RK4 steps.
     tf: float = 600.0
 
     def __post_init__(self) -> None:
-        self._norm("dt", positive)
-        self._norm("control_period", positive)
-        self._norm("tf", positive)
+        self._norm("dt", real, (">=", MIN_DT_S), ("<=", MAX_DT_S))
+        self._norm("control_period", real, (">=", self.dt * (1 - 1e-9)),
+                   ("<=", self.dt * MAX_STEPS_PER_CONTROL))
+        self._norm("tf", real, (">=", self.control_period * (1 - 1e-9)),
+                   ("<=", self.control_period * MAX_CONTROL_STEPS))
         whole_multiple(self._path("control_period"), self.control_period, self.dt, self._path("dt"))
         whole_multiple(self._path("tf"), self.tf, self.control_period, self._path("control_period"))
+        if self.n_steps > MAX_RK4_STEPS:
+            raise ConfigError(f"integration.tf = {fmt(self.tf)} s is {self.n_steps} RK4 steps of "
+                              f"dt = {fmt(self.dt)} s: at most {MAX_RK4_STEPS:g} per run")
 
     @property
     def steps_per_control(self) -> int:
@@ -390,6 +427,27 @@ class Scenario(Section):
                 f"constants.r_earth = {fmt(self.constants.r_earth)} m "
                 f"(a = {fmt(self.leader.orbit.a)}, e = {fmt(self.leader.orbit.e)})"
             )
+        max_rate = MAX_ROTATION_PER_STEP_RAD / self.integration.dt
+        leader_rate = (np.linalg.norm(self.initial_relative.angular_velocity)
+                       if self.leader.angular_velocity is None
+                       else np.linalg.norm(self.leader.angular_velocity))
+        for path, rate in (("leader.angular_velocity", leader_rate),
+                           ("initial_relative.angular_velocity",
+                            np.linalg.norm(self.initial_relative.angular_velocity))):
+            if rate > max_rate:
+                raise ConfigError(
+                    f"{path}: a rate of {rate:g} rad/s turns a body {rate * self.integration.dt:g} "
+                    f"rad per RK4 step; the integrator resolves at most "
+                    f"{MAX_ROTATION_PER_STEP_RAD:g} rad per step (||rate|| <= {max_rate:g} rad/s "
+                    f"at integration.dt = {fmt(self.integration.dt)} s)")
+        x_max = self.leader.orbit.initial_radius - self.constants.r_earth
+        x = float(np.linalg.norm(self.initial_relative.position))
+        if x >= x_max:
+            raise ConfigError(
+                f"initial_relative.position: {fmt(x)} m from the leader can put the follower "
+                f"inside the Earth (the leader starts {fmt(self.leader.orbit.initial_radius)} m "
+                f"from its centre, constants.r_earth = {fmt(self.constants.r_earth)} m): must be "
+                f"< {fmt(x_max)} m")
 
     # --- serialisation ----------------------------------------------------------------
 

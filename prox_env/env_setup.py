@@ -85,8 +85,8 @@ class EnvOptions(Section):
                                                              RandomizationRanges):
             object.__setattr__(self, "randomization", build_section(
                 RandomizationRanges, self.randomization, "randomization"))
-        self._norm("keep_out_radius", real, (">=", 0.0))
-        self._norm("max_range", real, (">", self.keep_out_radius))
+        self._norm("keep_out_radius", real, (">=", 0.0), ("<=", 1e6))
+        self._norm("max_range", real, (">", self.keep_out_radius), ("<=", 1e9))
 
     @classmethod
     def from_kwargs(cls, kwargs: Mapping[str, Any]) -> "EnvOptions":

@@ -46,13 +46,15 @@ arrays.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from .config import Scenario
+from .config import (MAX_RELATIVE_POSITION_M, MAX_RELATIVE_VELOCITY_MPS, MAX_UNCERTAINTY_FACTOR,
+                     Scenario)
 from .model import initial_state, pack_params, relative_attitude
 from .validation import ConfigError, Section, integer, interval, real, vector, inertia_violation
 
@@ -90,16 +92,18 @@ class RandomizationRanges(Section):
     max_inertia_draws: int = 100
 
     def __post_init__(self) -> None:
-        for name in ("position_offset_m", "velocity_offset_mps", "angular_velocity_offset_radps"):
-            self._norm(name, real, (">=", 0.0))
+        for name, top in (("position_offset_m", MAX_RELATIVE_POSITION_M),
+                          ("velocity_offset_mps", MAX_RELATIVE_VELOCITY_MPS),
+                          ("angular_velocity_offset_radps", 10.0)):
+            self._norm(name, real, (">=", 0.0), ("<=", top))
         self._norm("attitude_angle_deg", interval, 0.0, 180.0)
         for name in ("inertia_factor", "mass_factor"):
-            self._norm(name, interval)
+            self._norm(name, interval, -math.inf, MAX_UNCERTAINTY_FACTOR)
             lo, hi = getattr(self, name)
             if lo <= 0.0:
                 raise ConfigError(f"{self._path(name)} must be > 0, got ({lo:g}, {hi:g})")
-        self._norm("disturbance_phase_s", interval)
-        self._norm("max_inertia_draws", integer, 1)
+        self._norm("disturbance_phase_s", interval, -1e9, 1e9)
+        self._norm("max_inertia_draws", integer, 1, 10_000)
 
     def position_box(self, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) corners of the box X(0) is drawn from (m, leader axes)."""

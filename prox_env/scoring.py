@@ -124,6 +124,11 @@ RW_W_PROGRESS, RW_PROGRESS_HORIZON, RW_PROGRESS_TRANSLATION_GAIN = 15, 16, 17
 RW_SIZE = 18
 
 
+#: Largest reward weight: with T >= 1e-3 s and episodes of <= 1e7 s the return stays
+#: finite (a weight of 1e308 made the reward NaN).
+MAX_REWARD_WEIGHT = 1e6
+
+
 @dataclass(frozen=True)
 class RewardWeights(Section):
     """Weights and normalisation of the per-step reward (formula above).
@@ -182,18 +187,19 @@ class RewardWeights(Section):
     progress_translation_gain: float = 1.0
 
     def __post_init__(self) -> None:
+        # ranges keep every term and the whole-episode return finite in float64
         for f in dataclasses.fields(self):
             self._norm(f.name, real)
         for name in ("position", "attitude", "velocity", "angular_velocity", "effort", "terminal",
                      "progress", "progress_translation_gain"):
-            self._norm(name, real, (">=", 0.0))
+            self._norm(name, real, (">=", 0.0), ("<=", MAX_REWARD_WEIGHT))
         for err, unit in (("position", "m"), ("attitude", "rad"), ("velocity", "mps"),
                           ("angular_velocity", "radps")):
             scale = f"{err}_scale_{unit}"
-            self._norm(scale, real, (">", 0.0))
-            self._norm(f"{err}_saturation_{unit}", real, (">", getattr(self, scale)))
-        for name in ("time_scale_s", "progress_horizon_s"):
-            self._norm(name, real, (">", 0.0))
+            self._norm(scale, real, (">", 0.0), ("<=", 1e9))
+            self._norm(f"{err}_saturation_{unit}", real, (">", getattr(self, scale)), ("<=", 1e12))
+        self._norm("time_scale_s", real, (">=", 1e-3), ("<=", 1e6))
+        self._norm("progress_horizon_s", real, (">", 0.0), ("<=", 1e6))
 
     @property
     def total_weight(self) -> float:

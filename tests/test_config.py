@@ -185,7 +185,7 @@ def test_error_names_source_file(tmp_path):
     d["follower"]["mass_nominal"] = -1.0
     p = tmp_path / "bad.yaml"
     p.write_text(yaml.safe_dump(d))
-    with pytest.raises(ConfigError, match="follower.mass_nominal must be > 0") as info:
+    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \(0, 1e\+07\]") as info:
         load_scenario(p)
     assert "bad.yaml" in str(info.value)
     p.write_text("- just\n- a list\n")
@@ -253,9 +253,9 @@ def test_normalisation_and_replace():
     assert isinstance(s.follower.inertia_factor, tuple)
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.name = "x"  # type: ignore[misc]
-    with pytest.raises(ConfigError, match="follower.mass_nominal must be > 0"):
+    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \(0, 1e\+07\]"):
         dataclasses.replace(s.follower, mass_nominal=-1.0)
-    with pytest.raises(ConfigError, match="follower.mass_nominal must be > 0"):
+    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \(0, 1e\+07\]"):
         Follower(mass_nominal=0.0)
     with pytest.raises(ConfigError, match="leader.orbit"):
         dataclasses.replace(s, leader=dataclasses.replace(s.leader, orbit=dataclasses.replace(s.leader.orbit, e=0.9)))
@@ -327,7 +327,7 @@ def test_override_section_merges():
         ({"controllers.avftc.rho3": 1}, "controllers.avftc.rho3"),
         (["integration.tf"], "integration.tf"),
         (["integration.tf=[1"], "integration.tf"),
-        ({"integration.tf": -5}, "integration.tf must be > 0"),
+        ({"integration.tf": -5}, "integration.tf must be in [0.1, 100000]"),
         (["disturbance.enabled=maybe"], "disturbance.enabled must be true or false"),
         ("tf=300", "overrides must be"),
     ],
@@ -354,15 +354,15 @@ _SIX = [0.016] * 6
 
 INVALID = [
     # masses
-    ("follower.mass_nominal", -1.0, "follower.mass_nominal must be > 0, got -1.0"),
-    ("follower.mass_nominal", 0, "follower.mass_nominal must be > 0, got 0.0"),
+    ("follower.mass_nominal", -1.0, "follower.mass_nominal must be in (0, 1e+07], got -1.0"),
+    ("follower.mass_nominal", 0, "follower.mass_nominal must be in (0, 1e+07], got 0.0"),
     ("follower.mass_nominal", float("nan"), "follower.mass_nominal must be finite"),
     ("follower.mass_nominal", float("inf"), "follower.mass_nominal must be finite"),
     ("follower.mass_nominal", "heavy", "follower.mass_nominal must be a number"),
     ("follower.mass_nominal", True, "follower.mass_nominal must be a number"),
     ("follower.mass_nominal", None, "follower.mass_nominal must be a number"),
-    ("follower.mass_factor", 0.0, "follower.mass_factor must be > 0"),
-    ("leader.mass", -60.7, "leader.mass must be > 0"),
+    ("follower.mass_factor", 0.0, "follower.mass_factor must be in (0, 100]"),
+    ("leader.mass", -60.7, "leader.mass must be in (0, 1e+07]"),
     ("leader.mass", float("nan"), "leader.mass must be finite"),
     # inertia: shape, symmetry, positive definite, triangle inequality
     ("follower.inertia_nominal", [[1.0, 0.0], [0.0, 1.0]], "follower.inertia_nominal must be a 3x3 matrix"),
@@ -372,8 +372,8 @@ INVALID = [
     ("follower.inertia_nominal", _NOT_PD, "follower.inertia_nominal must be positive definite"),
     ("follower.inertia_nominal", _TRIANGLE, "follower.inertia_nominal violates the triangle inequality"),
     ("follower.inertia_factor", [[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 3.0]], "triangle inequality"),
-    ("follower.inertia_factor", -1.3, "follower.inertia_factor must be > 0"),
-    ("follower.inertia_factor", [[1.3, 1, 1], [1, 0.0, 1], [1, 1, 1]], "follower.inertia_factor[1][1] must be > 0"),
+    ("follower.inertia_factor", -1.3, "follower.inertia_factor must be in (0, 100]"),
+    ("follower.inertia_factor", [[1.3, 1, 1], [1, 0.0, 1], [1, 1, 1]], "follower.inertia_factor[1][1] must be in (0, 100]"),
     ("follower.inertia_factor", "big", "follower.inertia_factor must be a number"),
     ("leader.inertia", _ASYM, "leader.inertia must be symmetric"),
     ("leader.inertia", _NOT_PD, "leader.inertia must be positive definite"),
@@ -383,32 +383,32 @@ INVALID = [
     ("leader.orbit.e", 1.0, "leader.orbit.e must be in [0, 1), got 1.0"),
     ("leader.orbit.e", 1.5, "leader.orbit.e must be in [0, 1)"),
     ("leader.orbit.e", -0.1, "leader.orbit.e must be in [0, 1)"),
-    ("leader.orbit.a", -1.0, "leader.orbit.a must be > 0"),
-    ("leader.orbit.a", 0.0, "leader.orbit.a must be > 0"),
+    ("leader.orbit.a", -1.0, "leader.orbit.a must be in (0, 1e+10]"),
+    ("leader.orbit.a", 0.0, "leader.orbit.a must be in (0, 1e+10]"),
     ("leader.orbit.a", 20000e3, "leader.orbit: perigee radius a(1-e)"),
     ("leader.orbit.e", 0.9, "must be > constants.r_earth"),
     ("leader.orbit.i_deg", 200.0, "leader.orbit.i_deg must be in [0, 180]"),
     ("constants.r_earth", 7000e3, "leader.orbit: perigee radius"),
-    ("constants.mu", 0.0, "constants.mu must be > 0"),
+    ("constants.mu", 0.0, "constants.mu must be in (0, 1e+17]"),
     # integration
-    ("integration.dt", 0.0, "integration.dt must be > 0"),
-    ("integration.dt", -0.1, "integration.dt must be > 0"),
+    ("integration.dt", 0.0, "integration.dt must be in [0.0001, 10]"),
+    ("integration.dt", -0.1, "integration.dt must be in [0.0001, 10]"),
     ("integration.dt", float("nan"), "integration.dt must be finite"),
     ("integration.dt", "0.1s", "integration.dt must be a number"),
     ("integration.control_period", 0.15, "integration.control_period must be a whole multiple (>= 1) of integration.dt"),
-    ("integration.control_period", 0.05, "integration.control_period must be a whole multiple"),
-    ("integration.control_period", 0.0, "integration.control_period must be > 0"),
+    ("integration.control_period", 0.05, "integration.control_period must be in [0.1, 10000]"),
+    ("integration.control_period", 0.0, "integration.control_period must be in [0.1, 10000]"),
     ("integration.tf", 600.05, "integration.tf must be a whole multiple (>= 1) of integration.control_period"),
-    ("integration.tf", 0.0, "integration.tf must be > 0"),
-    ("integration.tf", -600.0, "integration.tf must be > 0"),
+    ("integration.tf", 0.0, "integration.tf must be in [0.1, 100000]"),
+    ("integration.tf", -600.0, "integration.tf must be in [0.1, 100000]"),
     # actuators
-    ("actuators.torque_max", -0.01, "actuators.torque_max must be > 0"),
-    ("actuators.torque_max", 0.0, "actuators.torque_max must be > 0"),
-    ("actuators.force_max", -5.67, "actuators.force_max must be > 0"),
+    ("actuators.torque_max", -0.01, "actuators.torque_max must be in (0, 1000]"),
+    ("actuators.torque_max", 0.0, "actuators.torque_max must be in (0, 1000]"),
+    ("actuators.force_max", -5.67, "actuators.force_max must be in (0, 100000]"),
     # disturbance / perturbations
     ("disturbance.enabled", "yes", "disturbance.enabled must be true or false"),
     ("disturbance.enabled", 1, "disturbance.enabled must be true or false"),
-    ("disturbance.scale", -1.0, "disturbance.scale must be >= 0"),
+    ("disturbance.scale", -1.0, "disturbance.scale must be in [0, 1e+06]"),
     ("disturbance.phase", "late", "disturbance.phase must be a number"),
     ("perturbations.j2", "on", "perturbations.j2 must be true or false"),
     ("perturbations.gravity_gradient", None, "perturbations.gravity_gradient must be true or false"),
@@ -417,39 +417,39 @@ INVALID = [
     ("controllers.tsmc.r", 1.0, "controllers.tsmc.r must be in (0, 1)"),
     ("controllers.tsmc.gamma", _SIX[:5], "controllers.tsmc.gamma must have exactly 6 entries, got 5"),
     ("controllers.tsmc.gamma", _SIX + [0.016], "controllers.tsmc.gamma must have exactly 6 entries, got 7"),
-    ("controllers.tsmc.gamma", [0.016, 0.016, 0.0, 0.016, 0.016, 0.016], "controllers.tsmc.gamma[2] must be > 0"),
+    ("controllers.tsmc.gamma", [0.016, 0.016, 0.0, 0.016, 0.016, 0.016], "controllers.tsmc.gamma[2] must be in (0, 1e+09]"),
     ("controllers.tsmc.gamma", 0.016, "controllers.tsmc.gamma must be a list of 6 numbers"),
-    ("controllers.tsmc.k_h", [1, 1, 1, 5, 5, -5], "controllers.tsmc.k_h[5] must be > 0"),
+    ("controllers.tsmc.k_h", [1, 1, 1, 5, 5, -5], "controllers.tsmc.k_h[5] must be in (0, 1e+09]"),
     ("controllers.tsmc.k_h", [1, 1, 1], "controllers.tsmc.k_h must have exactly 6 entries"),
-    ("controllers.tsmc.epsilon", 0.0, "controllers.tsmc.epsilon must be > 0"),
-    ("controllers.tsmc.delta", 0.0, "controllers.tsmc.delta must be > 0"),
-    ("controllers.tsmc.delta", -1e-6, "controllers.tsmc.delta must be > 0"),
+    ("controllers.tsmc.epsilon", 0.0, "controllers.tsmc.epsilon must be in (0, 1e+09]"),
+    ("controllers.tsmc.delta", 0.0, "controllers.tsmc.delta must be in (0, 1)"),
+    ("controllers.tsmc.delta", -1e-6, "controllers.tsmc.delta must be in (0, 1)"),
     # AVFTC gains
     ("controllers.avftc.r", 1.5, "controllers.avftc.r must be in (0, 1)"),
     ("controllers.avftc.r", -0.5, "controllers.avftc.r must be in (0, 1)"),
-    ("controllers.avftc.gamma", [0.016, -1, 0.016, 0.016, 0.016, 0.016], "controllers.avftc.gamma[1] must be > 0"),
+    ("controllers.avftc.gamma", [0.016, -1, 0.016, 0.016, 0.016, 0.016], "controllers.avftc.gamma[1] must be in (0, 1e+09]"),
     ("controllers.avftc.gamma", _SIX[:3], "controllers.avftc.gamma must have exactly 6 entries"),
-    ("controllers.avftc.p", [0.0] * 6, "controllers.avftc.p[0] must be > 0"),
+    ("controllers.avftc.p", [0.0] * 6, "controllers.avftc.p[0] must be in (0, 1e+09]"),
     ("controllers.avftc.p", _SIX * 2, "controllers.avftc.p must have exactly 6 entries, got 12"),
-    ("controllers.avftc.l", [1, 1, 1, 5, 5, 0], "controllers.avftc.l[5] must be > 0"),
+    ("controllers.avftc.l", [1, 1, 1, 5, 5, 0], "controllers.avftc.l[5] must be in (0, 1e+09]"),
     ("controllers.avftc.l", [1, 1, 1, 5, 5], "controllers.avftc.l must have exactly 6 entries"),
-    ("controllers.avftc.rho", 1.0, "controllers.avftc.rho must be > 1, got 1.0"),
-    ("controllers.avftc.rho", 0.5, "controllers.avftc.rho must be > 1"),
-    ("controllers.avftc.rho1", 0.0, "controllers.avftc.rho1 must be > 0"),
-    ("controllers.avftc.rho2", -0.1, "controllers.avftc.rho2 must be > 0"),
-    ("controllers.avftc.epsilon", 0.0, "controllers.avftc.epsilon must be > 0"),
-    ("controllers.avftc.k1_0", 0.0, "controllers.avftc.k1_0 must be > 0"),
-    ("controllers.avftc.k2_0", -50.0, "controllers.avftc.k2_0 must be > 0"),
-    ("controllers.avftc.c1_0", 0.0, "controllers.avftc.c1_0 must be > 0"),
-    ("controllers.avftc.c2_0", -1.5e-5, "controllers.avftc.c2_0 must be > 0"),
-    ("controllers.avftc.estimate_limit", 0.0, "controllers.avftc.estimate_limit must be > 0"),
+    ("controllers.avftc.rho", 1.0, "controllers.avftc.rho must be in (1, 1e+09], got 1.0"),
+    ("controllers.avftc.rho", 0.5, "controllers.avftc.rho must be in (1, 1e+09]"),
+    ("controllers.avftc.rho1", 0.0, "controllers.avftc.rho1 must be in (0, 1e+09]"),
+    ("controllers.avftc.rho2", -0.1, "controllers.avftc.rho2 must be in (0, 1e+09]"),
+    ("controllers.avftc.epsilon", 0.0, "controllers.avftc.epsilon must be in (0, 1e+09]"),
+    ("controllers.avftc.k1_0", 0.0, "controllers.avftc.k1_0 must be in (0, 1e+09]"),
+    ("controllers.avftc.k2_0", -50.0, "controllers.avftc.k2_0 must be in (0, 1e+09]"),
+    ("controllers.avftc.c1_0", 0.0, "controllers.avftc.c1_0 must be in (0, 1e+09]"),
+    ("controllers.avftc.c2_0", -1.5e-5, "controllers.avftc.c2_0 must be in (0, 1e+09]"),
+    ("controllers.avftc.estimate_limit", 0.0, "controllers.avftc.estimate_limit must be in (0, 1e+300]"),
     ("controllers.avftc.rho", "forty", "controllers.avftc.rho must be a number"),
     # enums
     ("controllers.avftc.boundary_layer", "smooth", "controllers.avftc.boundary_layer must be one of 'corless_leitmann', 'literal'"),
     ("controllers.avftc.boundary_layer", 1, "controllers.avftc.boundary_layer must be one of"),
     ("controllers.avftc.adaptation_regressor", "eta", "controllers.avftc.adaptation_regressor must be one of 'xi', 'psi'"),
     ("controllers.gamma_schedule.mode", "linear", "controllers.gamma_schedule.mode must be one of 'inverse_tf', 'fixed'"),
-    ("controllers.gamma_schedule.t_ref", 0.0, "controllers.gamma_schedule.t_ref must be > 0"),
+    ("controllers.gamma_schedule.t_ref", 0.0, "controllers.gamma_schedule.t_ref must be in (0, 1e+07]"),
     # unknown keys at any level
     ("nosuch", 1, "unknown key 'nosuch' (allowed keys at top level: name, constants"),
     ("follower.mas", 1.0, "unknown key 'follower.mas' (allowed keys under 'follower': mass_nominal, inertia_nominal"),
