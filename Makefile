@@ -19,7 +19,7 @@ $(VENV)/.installed: pyproject.toml
 venv: $(VENV)/.installed
 
 run: venv
-	$(VENV)/bin/prox-env reproduce --out results
+	$(VENV)/bin/prox-env reproduce --out results --force
 
 test: venv
 	$(VENV)/bin/python -m pytest -q

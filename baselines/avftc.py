@@ -180,6 +180,9 @@ class AVFTC:
     def command(self, eta_tilde, xi_rel, t: float = float("nan")) -> np.ndarray:
         """u_c from eta_tilde and xi_rel alone; advances the estimates one period."""
         g = self.gains
+        if not (np.all(np.isfinite(eta_tilde)) and np.all(np.isfinite(xi_rel))):
+            raise ValueError(f"AVFTC: the tracking error is not finite at t = {t:g} s: the "
+                             f"plant's state is not finite (not an escape of the adaptive law)")
         u, est_dot, self._s = avftc_law(eta_tilde, xi_rel, self.estimates, self._gamma,
                                         self._p, self._l, g.r, g.rho, g.rho1, g.rho2,
                                         g.epsilon, self._boundary, self._regressor)

@@ -26,6 +26,7 @@ NO_CONTROLLER = "none"
 EXIT_USAGE = 2  # bad argument, file or configuration
 EXIT_FAILED = 1  # the run itself failed (diverged, non-finite state, internal error)
 EXIT_INTERRUPTED = 130
+DEFAULT_REPRODUCE_OUT = "results"
 
 
 class RunFailed(Exception):
@@ -52,10 +53,17 @@ def load_checked_scenario(name_or_path, overrides):
     return check_scenario(load_scenario(name_or_path, overrides))
 
 
+#: A run whose command stays saturated for this fraction of t_f (or more) to the end is
+#: flagged: the controller cannot reach its sliding surface within the actuator limits.
+SATURATION_WARNING_FRACTION = 0.1
+
+
 def cmd_simulate(args) -> int:
+    from prox_env.report import dumps_json, prepare_output_file
     from prox_env.sim import simulate
 
     scenario = load_checked_scenario(args.scenario, args.set)
+    out = prepare_output_file(args.out, ".npz", force=args.force) if args.out else None
     controller = make_controller(args.controller, scenario, seed=args.seed)
     progress = None
     if args.progress:
@@ -64,16 +72,30 @@ def cmd_simulate(args) -> int:
                    file=sys.stderr)
         progress = lambda k, n: bar.update(1)  # noqa: E731
     traj = simulate(scenario, controller, progress=progress)
-    if args.out:
-        traj.save(args.out)
+    if out is not None:
+        traj.save(out)
+    report = {**traj.metrics, "status": traj.status,
+              "saturated_fraction": traj.saturation["fraction"],
+              "saturated_to_end_s": traj.saturation["saturated_to_end_s"]}
     if args.json:
-        print(json.dumps(traj.metrics))
+        print(dumps_json(report))
     else:
         print(f"scenario {scenario.name}, controller {args.controller}, "
-              f"t_f = {scenario.integration.tf:g} s, {len(traj.t)} control steps")
+              f"t_f = {scenario.integration.tf:g} s, {len(traj.t)} control steps, "
+              f"status {traj.status}")
         print(_format_metrics(traj.metrics))
-        if args.out:
-            print(f"time histories written to {args.out}")
+        if out is not None:
+            print(f"time histories written to {out}")
+    tail = traj.saturation["saturated_to_end_s"]
+    if tail >= SATURATION_WARNING_FRACTION * scenario.integration.tf:
+        print(f"prox-env simulate: warning: the command saturated the actuators at every "
+              f"control step of the last {tail:g} s (saturated {100 * traj.saturation['fraction']:.0f} % "
+              f"of the run): {args.controller} cannot reach its sliding surface within the limits",
+              file=sys.stderr)
+    if traj.status != "time_limit":
+        raise RunFailed(f"the run ended with status {traj.status} at t = {traj.t[-1]:g} s "
+                        f"(the follower's state is no longer finite; metrics are those of the "
+                        f"last finite state)")
     return 0
 
 
@@ -138,7 +160,10 @@ def cmd_reproduce(args) -> int:
     """Tables 3-4 and Figs. 2-6 of the paper (baselines.reproduce); exit 1 if a run diverged."""
     from prox_env.baselines.reproduce import format_tables, reproduce
 
-    results = reproduce(args.out, progress=not args.no_progress, figures=not args.no_figures)
+    from prox_env.report import prepare_output_dir
+    out = prepare_output_dir(args.out or DEFAULT_REPRODUCE_OUT, force=args.force,
+                             default=args.out is None)
+    results = reproduce(out, progress=not args.no_progress, figures=not args.no_figures)
     print(format_tables(results, "text"))
     print()
     for rec in results["runs"]:
@@ -196,6 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
                      choices=(NO_CONTROLLER, *controller_names()),
                      help="controller of the registry (none = zero control)")
     sim.add_argument("--out", help="write the time histories to this .npz file")
+    sim.add_argument("--force", action="store_true", help="write over an existing --out file")
     sim.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     sim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scenario field, e.g. --set tf=300 (repeatable)")
@@ -218,9 +244,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench.set_defaults(func=cmd_bench)
 
     rep = add("reproduce", help="reproduce the paper's Tables 3-4 and Figs. 2-6")
-    rep.add_argument("--out", default="results",
-                     help="output folder for results.json/.csv, tables.md and the PNGs "
-                          "(default results)")
+    rep.add_argument("--out", help="output folder for results.json/.csv, tables.md and the "
+                                   "PNGs (default results; taken: results-2, ...)")
+    rep.add_argument("--force", action="store_true",
+                     help="write over the results already in --out")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=cmd_reproduce)

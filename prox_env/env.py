@@ -9,6 +9,7 @@ control step); it holds no physics of its own. Its arguments are the
 
 from __future__ import annotations
 
+import copy
 import inspect
 from typing import Any
 
@@ -22,6 +23,7 @@ from .episode import EpisodeConditions, sample_episode, episode_arrays
 from .kernel import (ACC_SIZE, O_ATT_ERR, O_POS_ERR, O_REWARD, O_T, OUT_SIZE,
                      STATUS_COLLISION, STATUS_NAMES, STATUS_RUNNING, STATUS_TIME_LIMIT,
                      start_record, transition)
+from .config import Scenario
 from .layout import STATE_SIZE
 from .observation import OBS_SIZE, observation_table
 from .relative import control_snapshot, relative_pose
@@ -142,6 +144,9 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
 
     def __init__(self, *, render_mode: str | None = None, **options: Any):
         utils.EzPickle.__init__(self, render_mode=render_mode, **options)
+        if render_mode == "human":
+            raise ValueError("render_mode 'human' is not supported (the env opens no window); "
+                             "use render_mode='rgb_array' and show the frames yourself")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
@@ -161,6 +166,32 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
         self.conditions: EpisodeConditions | None = None
         self._trail: list[np.ndarray] = []
         self._renderer = None
+
+    # ---------------------------------------------------------------- pickling
+    _EPISODE_FIELDS = ("_x", "_p", "_acc", "_obs", "_out", "_k", "_t", "_status", "conditions",
+                       "_trail")
+
+    def __getstate__(self) -> dict:
+        """The constructor arguments (``EzPickle``) and, mid-episode, the episode itself
+        (state, records, step, random generator), so that a pickled or deep-copied env
+        continues exactly where it was instead of coming back fresh."""
+        state = utils.EzPickle.__getstate__(self)
+        if self._status is not None:
+            episode = {name: copy.deepcopy(getattr(self, name)) for name in self._EPISODE_FIELDS}
+            episode["np_random"] = copy.deepcopy(self._np_random)
+            episode["np_random_seed"] = self._np_random_seed
+            state["_episode"] = episode
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        episode = state.pop("_episode", None)
+        utils.EzPickle.__setstate__(self, state)
+        if episode is not None:
+            self._np_random = episode.pop("np_random")
+            self._np_random_seed = episode.pop("np_random_seed")
+            for name, value in episode.items():
+                setattr(self, name, value)
 
     # ---------------------------------------------------------------- properties
     @property
@@ -242,7 +273,8 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
         status = transition(self._x, self._k, action, self._p, self._cfg, self._acc,
                             self._obs, self._out)
         if status < 0:
-            raise ValueError(f"action must be finite, got {action.tolist()}")
+            raise ValueError(f"action must be finite (and action * limits representable), "
+                             f"got {action.tolist()}")
         o = self._out.tolist()
         self._k += 1
         self._t = o[O_T]

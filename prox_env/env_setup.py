@@ -249,24 +249,37 @@ def make_spaces() -> tuple[spaces.Box, spaces.Box]:
 
 
 _ACTION_DTYPES = frozenset({np.dtype(np.float32), np.dtype(np.float64)})
+#: numpy dtype kinds an action may have: real floats and integers (never bool, complex,
+#: strings or objects, which numpy would otherwise coerce silently).
+_REAL_KINDS = frozenset("fiu")
 
 
 def as_action(action, shape: tuple[int, ...]) -> np.ndarray:
     """``action`` as a C-contiguous float32/float64 array of ``shape`` (float64 kept as
-    is, never cast to float32), or a ValueError naming the problem."""
-    if type(action) is not np.ndarray or action.dtype not in _ACTION_DTYPES \
-            or not action.flags.c_contiguous:
+    is, never cast to float32; integers become float64), or a ValueError naming the
+    problem. Only real numbers are accepted: no strings, booleans, complex numbers, or
+    masked arrays (whose mask would be ignored)."""
+    if type(action) is np.ndarray and action.dtype in _ACTION_DTYPES \
+            and action.flags.c_contiguous:
+        arr = action
+    else:
+        if isinstance(action, np.ma.MaskedArray):
+            raise ValueError("action must be a plain array of real numbers, got a masked "
+                             "array (its mask would be ignored); fill it first")
         try:
             arr = np.asarray(action)
-            if arr.dtype not in _ACTION_DTYPES:
-                arr = arr.astype(np.float64)
-            action = np.ascontiguousarray(arr)
         except (TypeError, ValueError):
-            raise ValueError(f"action must be a numeric array of shape {shape}, "
+            raise ValueError(f"action must be an array of real numbers of shape {shape}, "
                              f"got {action!r}") from None
-    if action.shape != shape:
-        raise ValueError(f"action must have shape {shape}, got {action.shape}")
-    return action
+        if arr.dtype.kind not in _REAL_KINDS:
+            raise ValueError(f"action must be real numbers (float or int), got dtype "
+                             f"{arr.dtype} ({action!r})")
+        if arr.dtype not in _ACTION_DTYPES:
+            arr = arr.astype(np.float64)
+        arr = np.ascontiguousarray(arr)
+    if arr.shape != shape:
+        raise ValueError(f"action must have shape {shape}, got {arr.shape}")
+    return arr
 
 
 def step_info(o: list, status: int) -> dict:

@@ -142,6 +142,8 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     u_cmd = np.empty(6)
     for i in range(6):
         u_cmd[i] = action[i] * limits[i]
+        if not math.isfinite(u_cmd[i]):  # |action| so large that the command overflows
+            return BAD_ACTION
     u = saturate(u_cmd, limits)
     h = cfg[C_DT]
     n_sub = int(cfg[C_N_SUB])
@@ -219,12 +221,13 @@ def start_record(x, cfg, obs, out, acc) -> None:
 
 
 @njit(cache=True)
-def first_bad_action(actions, active):
-    """Index of the first active row whose action has a non-finite entry, or -1."""
+def first_bad_action(actions, active, cfg):
+    """Index of the first active row whose action (or action * limits) has a non-finite
+    entry, or -1: what :func:`transition` would refuse, checked before any row moves."""
     for i in range(actions.shape[0]):
         if active[i]:
             for j in range(actions.shape[1]):
-                if not np.isfinite(actions[i, j]):
+                if not np.isfinite(actions[i, j] * cfg[C_LIMITS + j]):
                     return i
     return -1
 

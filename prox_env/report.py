@@ -87,3 +87,68 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]], *,
     lines += [line(cells[0]), "|" + "|".join(rule(i, w) for i, w in enumerate(widths)) + "|"]
     lines += [line(r) for r in cells[1:]]
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------
+# Output locations: checked before the work starts, never overwritten silently
+# --------------------------------------------------------------------------------------
+
+
+def _check_writable(folder: Path, what: str) -> None:
+    probe = folder / f".prox_env_write_test_{id(folder)}"
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise OSError(f"{what} {folder} cannot be written ({exc.strerror})") from None
+
+
+def _has_results(path: Path) -> bool:
+    return path.is_dir() and any(path.iterdir())
+
+
+def prepare_output_dir(path: str | Path, *, force: bool = False, default: bool = False,
+                       what: str = "--out") -> Path:
+    """The output directory of a command, made and checked for writing BEFORE the work.
+
+    A directory that already holds results is never written over silently: when ``path``
+    is the command's default it becomes the first free ``<path>-2``, ``<path>-3``, ...;
+    an explicitly given one is refused unless ``force``. Returns the directory to use."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise FileExistsError(f"{what} {path} is a file, not a directory")
+    if _has_results(path) and not force:
+        if not default:
+            raise FileExistsError(f"{what} {path} already holds results; choose another "
+                                  f"directory or pass --force to write over them")
+        n = 2
+        while _has_results(path.with_name(f"{path.name}-{n}")):
+            n += 1
+        path = path.with_name(f"{path.name}-{n}")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OSError(f"{what} {path} cannot be created ({exc.strerror})") from None
+    _check_writable(path, what)
+    return path
+
+
+def prepare_output_file(path: str | Path, suffix: str, *, force: bool = False,
+                        what: str = "--out") -> Path:
+    """The output file of a command (``suffix`` appended if missing, as numpy does for
+    ``.npz``), checked BEFORE the work: not a directory, its folder writable, and an
+    existing file refused unless ``force``. Returns the path that will be written."""
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"{what} {path} is a directory; give a file name, e.g. "
+                                f"{path / ('run' + suffix)}")
+    if path.suffix != suffix:
+        path = path.with_name(path.name + suffix)
+    if path.exists() and not force:
+        raise FileExistsError(f"{what} {path} exists; choose another name or pass --force "
+                              f"to write over it")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{what} {path}: the folder {folder} does not exist")
+    _check_writable(folder, what)
+    return path

@@ -21,6 +21,7 @@ from .config import Scenario
 from .control import Controller, ZeroController, check_wrench
 from .dynamics import propagate
 from .episode import episode_arrays
+from .kernel import STATUS_NAMES, STATUS_NON_FINITE, STATUS_TIME_LIMIT
 from .layout import FOLLOWER, LEADER, P_FOLLOWER_M, S_B, S_NU, S_OMEGA, S_R
 from .relative import control_snapshot
 from .scoring import table3_metrics
@@ -46,7 +47,15 @@ class Trajectory:
 
     Row k of ``u_cmd``/``u_applied`` is held over [t_k, t_{k+1}); the last row is
     what the controller commands at t_f and is not applied. ``diagnostics`` holds
-    each controller diagnostic (e.g. adaptive estimates) as an (n,) array.
+    each controller diagnostic (e.g. adaptive estimates) as an (n,) array, and
+    ``saturated`` (1 where any channel of the command exceeded its limit).
+
+    ``status`` says how the run ended: ``"time_limit"`` (it reached t_f) or
+    ``"non_finite"`` (the state stopped being finite; the histories end at the last
+    finite state, whose errors the metrics are, and the remaining time is not run).
+    ``saturation`` summarises the actuator saturation: the fraction of applied control
+    steps at which any channel saturated, and ``saturated_to_end_s``, how long the
+    command stayed saturated without a break up to the end of the run.
     """
 
     t: np.ndarray
@@ -64,6 +73,8 @@ class Trajectory:
     scenario_name: str = ""
     controller_name: str = ""
     diagnostics: dict = field(default_factory=dict)
+    status: str = "time_limit"
+    saturation: dict = field(default_factory=dict)
 
     ARRAY_KEYS = ("t", "leader_R", "leader_b", "leader_xi", "follower_R", "follower_b",
                   "follower_xi", "eta", "xi_rel", "u_cmd", "u_applied")
@@ -103,9 +114,14 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         ("eta", (n, 6)), ("xi_rel", (n, 6)), ("u_cmd", (n, 6)), ("u_applied", (n, 6)))}
     diagnostics: dict[str, np.ndarray] = {}
     times = np.arange(n) * period
+    saturated = np.zeros(n)
+    status, last = STATUS_TIME_LIMIT, n - 1
     controller.reset()
     for k in range(n):
         t = times[k]
+        if not np.all(np.isfinite(x)):  # the plant, not the controller, left the numbers
+            status, last = STATUS_NON_FINITE, k - 1
+            break
         snap = control_snapshot(x, t, p, p_f)
         u_cmd = check_wrench(controller(snap), name)
         u_app = saturate(u_cmd, limits)
@@ -114,6 +130,7 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
             rec[f"{prefix}_R"][k], rec[f"{prefix}_b"][k], rec[f"{prefix}_xi"][k] = R, b, xi
         rec["eta"][k], rec["xi_rel"][k] = snap.eta_tilde, snap.xi_rel
         rec["u_cmd"][k], rec["u_applied"][k] = u_cmd, u_app
+        saturated[k] = float(np.any(np.abs(u_cmd) > limits))
         if hasattr(controller, "diagnostics"):
             for key, value in controller.diagnostics().items():
                 diagnostics.setdefault(key, np.full(n, np.nan))[k] = value
@@ -121,7 +138,25 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
             propagate(x, t, integ.dt, n_sub, u_app, p)
         if progress is not None:
             progress(k + 1, n)
-    metrics = table3_metrics(rec["eta"][-1], rec["xi_rel"][-1], rec["u_applied"][:-1],
+    rows = last + 1
+    rec = {key: value[:rows] for key, value in rec.items()}
+    diagnostics = {key: value[:rows] for key, value in diagnostics.items()}
+    diagnostics["saturated"] = saturated[:rows]
+    applied = rows - 1 if status == STATUS_TIME_LIMIT else rows  # the last row's was held
+    metrics = table3_metrics(rec["eta"][-1], rec["xi_rel"][-1], rec["u_applied"][:applied],
                              p[P_FOLLOWER_M], period)
-    return Trajectory(t=times, metrics=metrics, scenario_name=scenario.name,
-                      controller_name=name, diagnostics=diagnostics, **rec)
+    return Trajectory(t=times[:rows], metrics=metrics, scenario_name=scenario.name,
+                      controller_name=name, diagnostics=diagnostics,
+                      status=STATUS_NAMES[status],
+                      saturation=saturation_summary(saturated[:max(applied, 1)], period),
+                      **rec)
+
+
+def saturation_summary(saturated: np.ndarray, period: float) -> dict:
+    """``fraction`` of control steps with a saturated channel, and
+    ``saturated_to_end_s``: the length (s) of the unbroken saturated stretch that ends
+    the run (0 if the last step was not saturated)."""
+    sat = np.asarray(saturated, dtype=bool)
+    tail = int(np.argmin(sat[::-1])) if not sat.all() else sat.size
+    return {"fraction": float(sat.mean()) if sat.size else 0.0,
+            "saturated_to_end_s": tail * period}

@@ -29,6 +29,7 @@ is faster) and ~16 µs with the serial loop; the single env's own kernel is ~16 
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -50,6 +51,12 @@ from .relative import control_snapshot
 from .scoring import is_success
 
 _STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
+
+
+def _is_seed(value: Any) -> bool:
+    """An integer >= 0 (numpy integers included, bool excluded): what seeds a generator."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)) \
+        and value >= 0
 
 
 def _masked(values: np.ndarray, mask: np.ndarray, every: bool) -> np.ndarray:
@@ -135,35 +142,54 @@ class ProxOpsVectorEnv(VectorEnv):
                                 self.setup.p_f)
 
     # ---------------------------------------------------------------- resets
-    def _reset_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None) -> None:
+    def _draw_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None):
+        """(generator, its seed, conditions) of row i's next episode, without changing
+        the row (the row's own generator is copied before drawing from it)."""
         if seed is not None or self._rngs[i] is None:
-            self._rngs[i], self._seeds[i] = seeding.np_random(seed)
-        cond = sample_episode(self._rngs[i], self.setup.scenario, self.setup.randomization,
-                              options)
+            rng, rng_seed = seeding.np_random(seed)
+        else:
+            rng, rng_seed = copy.deepcopy(self._rngs[i]), self._seeds[i]
+        cond = sample_episode(rng, self.setup.scenario, self.setup.randomization, options)
         if options and "position" in options:
             check_reset_position(self.setup, cond)
+        return rng, rng_seed, cond
+
+    def _commit_row(self, i: int, rng, rng_seed, cond: EpisodeConditions) -> None:
+        self._rngs[i], self._seeds[i] = rng, rng_seed
         self._xs[i], self._ps[i] = episode_arrays(self.setup.scenario, cond)
         self.conditions[i] = cond
         self._ks[i] = 0
         self._status[i] = STATUS_RUNNING
         start_record(self._xs[i], self._cfg, self._obs[i], self._outs[i], self._accs[i])
 
+    def _reset_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None) -> None:
+        self._commit_row(i, *self._draw_row(i, seed, options))
+
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None):
         """Reset every row (or the rows of ``options["reset_mask"]``); ``seed``: None,
-        an int s (row i gets s + i) or one seed per row. Other ``options`` pin episode
-        values on every reset row (see :mod:`prox_env.episode`); autoresets, like
-        ``SyncVectorEnv``'s, draw without them."""
+        an int s (row i gets s + i) or one seed per row (each None or an integer >= 0).
+        Other ``options`` pin episode values on every reset row (see
+        :mod:`prox_env.episode`); autoresets, like ``SyncVectorEnv``'s, draw without them.
+        Everything is checked, and every row's next episode drawn, before any row
+        changes: a bad seed or option leaves the env as it was."""
         n = self.num_envs
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        elif _is_seed(seed):
             seeds = [int(seed) + i for i in range(n)]
         else:
+            if isinstance(seed, (str, bytes)) or not isinstance(seed, Sequence):
+                raise ValueError(f"seed must be None, an integer >= 0 or a list of num_envs = "
+                                 f"{n} of them, got {seed!r}")
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"seed: a list of seeds must have num_envs = {n} entries, "
                                  f"got {len(seeds)}")
+            for i, s in enumerate(seeds):
+                if s is not None and not _is_seed(s):
+                    raise ValueError(f"seed[{i}] must be None or an integer >= 0, got {s!r}")
+            seeds = [None if s is None else int(s) for s in seeds]
         options = dict(options) if options else {}
         mask = options.pop("reset_mask", None)
         if mask is None:
@@ -174,8 +200,9 @@ class ProxOpsVectorEnv(VectorEnv):
                                  f"got {mask!r}")
             if not mask.any():
                 raise ValueError("options['reset_mask'] must select at least one row")
-        for i in np.flatnonzero(mask):
-            self._reset_row(int(i), seeds[i], options)
+        drawn = [(int(i), self._draw_row(int(i), seeds[i], options)) for i in np.flatnonzero(mask)]
+        for i, row in drawn:
+            self._commit_row(i, *row)
         self._needs_reset[mask] = False
         self._started = True
         return self._obs.copy(), self._reset_infos(mask)
@@ -241,9 +268,10 @@ class ProxOpsVectorEnv(VectorEnv):
                     "with autoreset disabled: reset them with options={'reset_mask': mask}")
             to_reset = np.zeros(n, dtype=bool)
         active = ~to_reset
-        bad = first_bad_action(actions, active)
+        bad = first_bad_action(actions, active, self._cfg)
         if bad >= 0:
-            raise ValueError(f"actions[{bad}] must be finite, got {actions[bad].tolist()}")
+            raise ValueError(f"actions[{bad}] must be finite (and action * limits "
+                             f"representable), got {actions[bad].tolist()}")
         status = self._status
         self._batch(self._xs, self._ks, actions, self._ps, self._cfg, self._accs, self._obs,
                     self._outs, active, status)

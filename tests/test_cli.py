@@ -18,7 +18,8 @@ def test_simulate_json_and_npz(tmp_path, capsys):
     out = tmp_path / "run.npz"
     metrics = run_json(capsys, "simulate", "--scenario", "configs/paper_tf600.yaml",
                        "--controller", "none", "--out", str(out), "--json", "--set", "tf=30")
-    assert set(metrics) == set(METRIC_KEYS)
+    assert set(metrics) == set(METRIC_KEYS) | {"status", "saturated_fraction", "saturated_to_end_s"}
+    assert metrics["status"] == "time_limit"
     assert metrics["delta_v_mps"] == 0.0 and metrics["pos_err_m"] > 100.0
     data = np.load(out)
     n = 301

@@ -206,7 +206,13 @@ def test_float64_action_is_not_rounded_and_saturation_is_the_clip():
     (np.array([0.0, 0, 0, np.inf, 0, 0], dtype=np.float32), "finite"),
     (np.zeros(5), "shape"),
     (np.zeros((1, 6)), "shape"),
-    ("left", "numeric"),
+    ("left", "real numbers"),
+    (["1"] * 6, "real numbers"),  # strings are not coerced
+    ([True, False, True, False, True, False], "real numbers"),  # nor booleans
+    (np.ones(6) * (1 + 1j), "real numbers"),  # nor complex (the imaginary part dropped)
+    (np.ma.masked_array(np.zeros(6), mask=[1, 0, 0, 0, 0, 0]), "masked"),
+    (np.full(6, 1.7e308), "representable"),  # action * limits overflows to inf
+    (np.array([object()] * 6), "real numbers"),
 ])
 def test_bad_actions_raise_and_leave_the_state(action, words):
     env = gym.make(IDS[1])
