@@ -112,6 +112,24 @@ def check_env_spec(spec_path, env) -> None:
             f"retrain it with the current prox_env ({spec_path})")
 
 
+def saved_algo(zip_path) -> str | None:
+    """The algorithm an SB3 model zip was saved by ("ppo", "sac", ...), read from its
+    ``data`` member (the policy class's module, or PPO's on-policy keys), or None."""
+    import zipfile
+    try:
+        with zipfile.ZipFile(zip_path) as zf:
+            data = json.loads(zf.read("data"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
+    module = str((data.get("policy_class") or {}).get("__module__", ""))
+    for name in ("sac", "tqc", "crossq", "td3", "ddpg", "a2c", "ppo"):
+        if f".{name}." in module or module.endswith(f".{name}"):
+            return name
+    if "n_epochs" in data and "clip_range" in data:
+        return "ppo"
+    return None
+
+
 def load_model(algo: str, path, env=None):
     """(SB3 model, VecNormalize statistics or None) from a run directory or zip."""
     from .config import algo_class
@@ -119,6 +137,10 @@ def load_model(algo: str, path, env=None):
     from stable_baselines3.common.vec_env import VecNormalize
 
     zip_path, stats_path, spec_path = _run_files(path)
+    saved = saved_algo(zip_path)
+    if saved is not None and saved != algo:
+        raise PolicyLoadError(f"{zip_path} is a {saved.upper()} model, not {algo.upper()}: "
+                              f"use --policy {saved}:{path}")
     if env is not None:
         check_env_spec(spec_path, env)
     try:

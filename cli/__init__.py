@@ -275,7 +275,10 @@ def _one_line(exc: BaseException) -> str:
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # -h, or a bad argument (argparse printed one line)
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     where = f"prox-env {args.command}"
     try:
         return args.func(args)

@@ -28,8 +28,8 @@ def _best_time(fn, repeats: int = 3) -> float:
 
 def bench_integrator(scenario: Scenario, *, numpy_steps: int = 300,
                      fast_steps: int = 200_000) -> dict:
-    """Microseconds per RK4 step of the two-body system: plain-numpy reference vs
-    the compiled kernel looped in compiled code."""
+    """Microseconds per integrator (RKMK4) step of the two-body system: plain-numpy
+    reference vs the compiled kernel looped in compiled code."""
     x0, p = episode_arrays(scenario)
     u = np.zeros(6)
     h = scenario.integration.dt

@@ -1,7 +1,7 @@
 """Keep numba's on-disk cache consistent with the sources.
 
 numba keys each cached kernel on its own source file only: a kernel that calls a
-function from another module (``kernel.transition`` -> ``dynamics.rk4_step`` ->
+function from another module (``kernel.transition`` -> ``dynamics.truth_step`` ->
 ``lie``...) keeps its stale machine code when only the callee's file changes. On
 import, each compiled package compares a stamp of its own sources *and of the packages
 its kernels call into* with the one recorded beside its cache; when it differs, the

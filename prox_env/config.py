@@ -44,6 +44,7 @@ from typing import Any, ClassVar
 import numpy as np
 import yaml
 
+from .dynamics import MAX_VALIDATED_RATE
 from .validation import (Bound, ConfigError, Section, Settings, allowed_keys, build_section,
                          check_inertia, fmt, matrix3, nonzero_vector, optional_vector,
                          positive, real, section_type, text, to_plain, type_name,
@@ -102,10 +103,10 @@ MIN_DT_S, MAX_DT_S = 1e-4, 10.0
 MAX_STEPS_PER_CONTROL = 100_000
 MAX_CONTROL_STEPS = 1_000_000
 MAX_RK4_STEPS = 100_000_000
-#: The largest rotation (rad) a body may turn in one RK4 step, ||Omega|| * dt: the
-#: attitude integrator resolves rates up to this (docs/model.md §3); faster initial
-#: rates are refused at load.
-MAX_ROTATION_PER_STEP_RAD = 0.5
+#: The fastest body rate (rad/s) the integrator's accuracy is validated to (it
+#: sub-steps fast rotations; :data:`prox_env.dynamics.MAX_VALIDATED_RATE`, docs/model.md
+#: §3): faster initial rates are refused at load.
+MAX_INITIAL_RATE_RADPS = MAX_VALIDATED_RATE
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -336,11 +337,12 @@ class Perturbations(Section):
 
 @dataclass(frozen=True)
 class Integration(Section):
-    """Fixed-step RK4 integration and zero-order-hold control timing (docs/model.md §3)."""
+    """Fixed-step integration (RKMK4: RK4 with the attitude on SO(3), see
+    :mod:`prox_env.dynamics`) and zero-order-hold control timing (docs/model.md §3)."""
 
     _PATH: ClassVar[str] = "integration"
 
-    #: RK4 step (s), in [1e-4, 10].
+    #: Integrator step (s), in [1e-4, 10].
     dt: float = 0.1
     #: Control (zero-order hold) period (s); a whole multiple of dt within 1e-9 relative,
     #: at most 100,000 RK4 steps.
@@ -427,19 +429,21 @@ class Scenario(Section):
                 f"constants.r_earth = {fmt(self.constants.r_earth)} m "
                 f"(a = {fmt(self.leader.orbit.a)}, e = {fmt(self.leader.orbit.e)})"
             )
-        max_rate = MAX_ROTATION_PER_STEP_RAD / self.integration.dt
-        leader_rate = (np.linalg.norm(self.initial_relative.angular_velocity)
-                       if self.leader.angular_velocity is None
-                       else np.linalg.norm(self.leader.angular_velocity))
-        for path, rate in (("leader.angular_velocity", leader_rate),
-                           ("initial_relative.angular_velocity",
-                            np.linalg.norm(self.initial_relative.angular_velocity))):
-            if rate > max_rate:
+        omega_L = np.asarray(self.initial_relative.angular_velocity)
+        if self.leader.angular_velocity is None:  # auto [D8]: Ω⁰ = -ω_L, the follower at rest
+            rates = (("initial_relative.angular_velocity (the leader's rate with "
+                      "leader.angular_velocity: auto)", float(np.linalg.norm(omega_L))),)
+        else:  # the follower's rate is |Q^T (ω_L + Ω⁰)| = |ω_L + Ω⁰|
+            omega0 = np.asarray(self.leader.angular_velocity)
+            rates = (("leader.angular_velocity", float(np.linalg.norm(omega0))),
+                     ("initial_relative.angular_velocity (with leader.angular_velocity, the "
+                      "follower's rate)", float(np.linalg.norm(omega_L + omega0))))
+        for path, rate in rates:
+            if rate > MAX_INITIAL_RATE_RADPS:
                 raise ConfigError(
-                    f"{path}: a rate of {rate:g} rad/s turns a body {rate * self.integration.dt:g} "
-                    f"rad per RK4 step; the integrator resolves at most "
-                    f"{MAX_ROTATION_PER_STEP_RAD:g} rad per step (||rate|| <= {max_rate:g} rad/s "
-                    f"at integration.dt = {fmt(self.integration.dt)} s)")
+                    f"{path}: a body rate of {rate:g} rad/s is beyond the "
+                    f"{MAX_INITIAL_RATE_RADPS:g} rad/s to which the integrator's accuracy is "
+                    f"validated (||rate|| <= {MAX_INITIAL_RATE_RADPS:g} rad/s)")
         x_max = self.leader.orbit.initial_radius - self.constants.r_earth
         x = float(np.linalg.norm(self.initial_relative.position))
         if x >= x_max:

@@ -4,7 +4,7 @@ The base install (numpy, numba, gymnasium, pyyaml, tqdm) runs the envs, the
 simulation, the bench and the classical controllers. Everything else is imported
 inside the function that needs it, through :func:`require`, which turns a missing
 package into a :class:`MissingExtraError` whose message names the extra, e.g.
-``the figures need matplotlib: pip install 'prox_env[plot]'``.
+``the figures requires matplotlib: pip install 'prox_env[plot]'``.
 """
 
 from __future__ import annotations
@@ -39,8 +39,7 @@ def require(module: str, what: str) -> ModuleType:
             raise  # the package is there but one of ITS imports failed: not ours to rename
         dist, extra = EXTRAS.get(top, (top, None))
         hint = f"pip install 'prox_env[{extra}]'" if extra else f"pip install {dist}"
-        raise MissingExtraError(f"{what} need{'s' if not what.endswith('s') else ''} "
-                                f"{dist}: {hint}") from None
+        raise MissingExtraError(f"{what} requires {dist}: {hint}") from None
 
 
 def available(module: str) -> bool:

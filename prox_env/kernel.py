@@ -20,7 +20,8 @@ import numpy as np
 from numba import njit, prange
 
 from .actuators import saturate
-from .dynamics import WORK_ROWS, rk4_step
+from .dynamics import (HEALTH_NOT_ORTHONORMAL, HEALTH_RATE, HEALTH_UNBOUND_ORBIT, WORK_ROWS,
+                       state_health, truth_step)
 from .layout import FOLLOWER, LEADER, P_FOLLOWER_M, S_B, STATE_SIZE
 from .observation import encode_into
 from .relative import relative_state
@@ -33,9 +34,15 @@ STATUS_TIME_LIMIT = 1  # truncated: t reached t_f
 STATUS_COLLISION = 2  # terminated: follower inside the keep-out sphere
 STATUS_OUT_OF_RANGE = 3  # terminated: follower beyond max_range
 STATUS_NON_FINITE = 4  # terminated: the state is no longer finite
+# terminated: the state left the range where the truth model is valid
+# (:func:`prox_env.dynamics.state_health`), code 4 + the health code:
+STATUS_NOT_ORTHONORMAL = 4 + HEALTH_NOT_ORTHONORMAL  # an attitude matrix left SO(3)
+STATUS_UNBOUND_ORBIT = 4 + HEALTH_UNBOUND_ORBIT  # a body's orbital energy is >= 0 (escaping)
+STATUS_RATE_BEYOND_VALIDATED = 4 + HEALTH_RATE  # a body spins faster than validated
 BAD_ACTION = -1  # transition refused a non-finite action (nothing changed)
 #: ``info["status"]`` strings, indexed by status code.
-STATUS_NAMES = ("running", "time_limit", "collision", "out_of_range", "non_finite")
+STATUS_NAMES = ("running", "time_limit", "collision", "out_of_range", "non_finite",
+                "not_orthonormal", "unbound_orbit", "rate_beyond_validated")
 
 # --- kernel configuration vector (one per env; shared by all rows of a vector env) -----
 C_DT = 0  # RK4 step h (s)
@@ -156,7 +163,7 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     n_done = n_sub
     work = np.empty((WORK_ROWS, STATE_SIZE))
     for j in range(n_sub):
-        rk4_step(x, t0 + j * h, h, u, p, work)
+        truth_step(x, t0 + j * h, h, u, p, work)
         d2 = _separation_sq(x)
         if not d2 >= keep_out_sq:  # also NaN
             status = STATUS_NON_FINITE if d2 != d2 else STATUS_COLLISION
@@ -174,6 +181,10 @@ def transition(x, k, action, p, cfg, acc, obs, out):
         duration = n_done * h
     if status == STATUS_RUNNING and not _all_finite(x):
         status = STATUS_NON_FINITE
+    if status == STATUS_RUNNING:
+        health = state_health(x, p)
+        if health != 0:
+            status = STATUS_NON_FINITE + health
     rw = cfg[C_RW:C_RW + RW_SIZE]
     if status == STATUS_NON_FINITE:
         for i in range(4):

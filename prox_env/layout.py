@@ -8,10 +8,13 @@ batched vector env and the simulation loop without Python objects in between.
 State vector (``STATE_SIZE = 36``), one 18-block per body, leader first::
 
     [ R (9, row-major, body -> ECI) | b (3, ECI position, m)
-      | Omega (3, body rate, rad/s) | nu (3, body-frame velocity, m/s) ]
+      | Omega (3, body rate, rad/s) | v (3, ECI velocity db/dt, m/s) ]
 
-The twist of each body is ``xi = [Omega; nu]``: angular part first, as in the
-paper (docs/model.md §1).
+The twist of each body is ``xi = [Omega; nu]`` with the body-frame velocity
+``nu = R^T v``: angular part first, as in the paper (docs/model.md §1). The state holds the
+ECI velocity rather than nu so that the integrator does not have to follow a
+~km/s vector rotating with the body (:mod:`prox_env.dynamics`); read the twist with
+:func:`prox_env.relative.body_pose`.
 
 Parameter vector (``PARAM_SIZE``): see the ``P_*`` offsets below.
 """
@@ -28,7 +31,7 @@ STATE_SIZE = 2 * BODY_SIZE
 S_R = 0  # 9 entries, rotation matrix body -> ECI, row-major
 S_B = 9  # 3 entries, ECI position of the centre of mass (m)
 S_OMEGA = 12  # 3 entries, angular velocity in body axes (rad/s)
-S_NU = 15  # 3 entries, translational velocity in body axes (m/s)
+S_V = 15  # 3 entries, velocity of the centre of mass in ECI, v = R nu (m/s)
 
 # --- parameter vector ----------------------------------------------------
 P_MU = 0  # gravitational parameter (m^3/s^2)

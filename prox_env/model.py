@@ -17,8 +17,8 @@ from . import lie
 from .config import Scenario
 from .layout import (FOLLOWER, LEADER, P_DIST_PHASE, P_DIST_SCALE, P_FOLLOWER_J,
                      P_FOLLOWER_JINV, P_FOLLOWER_M, P_GG_ON, P_J2, P_J2_ON, P_LEADER_J,
-                     P_LEADER_JINV, P_LEADER_M, P_MU, P_RE, PARAM_SIZE, S_B, S_NU,
-                     S_OMEGA, S_R, STATE_SIZE)
+                     P_LEADER_JINV, P_LEADER_M, P_MU, P_RE, PARAM_SIZE, S_B, S_OMEGA,
+                     S_R, S_V, STATE_SIZE)
 from .orbit import elements_to_rv
 
 
@@ -58,11 +58,22 @@ def leader_initial_state(scenario: Scenario):
     return R0, r, v
 
 
+def unit_axis(axis) -> np.ndarray:
+    """``axis`` (3,) scaled to unit length robustly: divided by its largest |entry| first,
+    so that a norm that would underflow (1e-200) or overflow (1e200) does not turn into
+    0, inf or NaN. A zero or non-finite axis raises ValueError."""
+    a = np.asarray(axis, dtype=float)
+    m = float(np.max(np.abs(a)))
+    if not (m > 0.0 and math.isfinite(m)):
+        raise ValueError(f"a rotation axis must be a nonzero finite vector, got {a.tolist()}")
+    a = a / m
+    return a / np.linalg.norm(a)
+
+
 def relative_attitude(angle_deg: float, axis) -> np.ndarray:
     """Q(0) (3, 3): the rotation by the principal angle ``angle_deg`` about ``axis``
-    (leader axes, any nonzero length) [D10]."""
-    axis = np.asarray(axis, dtype=float)
-    return lie.exp_so3(math.radians(angle_deg) * axis / np.linalg.norm(axis))
+    (leader axes, any nonzero length; :func:`unit_axis`) [D10]."""
+    return lie.exp_so3(math.radians(angle_deg) * unit_axis(axis))
 
 
 def leader_initial_rate(scenario: Scenario, omega_L) -> np.ndarray:
@@ -76,7 +87,8 @@ def leader_initial_rate(scenario: Scenario, omega_L) -> np.ndarray:
 
 def initial_state(scenario: Scenario, *, position, velocity, attitude,
                   angular_velocity) -> np.ndarray:
-    """Two-body state at t = 0 from the Table 2 relative state.
+    """Two-body state at t = 0 from the Table 2 relative state (layout of
+    :mod:`prox_env.layout`: ECI velocities).
 
     ``position`` X(0) and ``velocity`` dX/dt(0) = Q nu_tilde(0) are in leader axes,
     ``angular_velocity`` is Q omega_tilde(0) in leader axes, ``attitude`` is Q(0)
@@ -91,15 +103,16 @@ def initial_state(scenario: Scenario, *, position, velocity, attitude,
     Omega0 = leader_initial_rate(scenario, omega_L)
     nu0 = R0.T @ v0
     omega_tilde = Q.T @ omega_L
-    nu_tilde = Q.T @ X_dot
+    # follower: nu = nu_tilde + Q^T (nu0 + Omega0 x X) (Eq. 24), stored as v = R nu,
+    # which is R0 (X_dot + nu0 + Omega0 x X): the derivative of b = b0 + R0 X
+    v = R0 @ (X_dot + nu0 + np.cross(Omega0, X))
     x = np.zeros(STATE_SIZE)
-    for off, R, b, Omega, nu in (
-        (LEADER, R0, b0, Omega0, nu0),
-        (FOLLOWER, R0 @ Q, b0 + R0 @ X, omega_tilde + Q.T @ Omega0,
-         nu_tilde + Q.T @ (nu0 + np.cross(Omega0, X))),
+    for off, R, b, Omega, v_eci in (
+        (LEADER, R0, b0, Omega0, v0),
+        (FOLLOWER, R0 @ Q, b0 + R0 @ X, omega_tilde + Q.T @ Omega0, v),
     ):
         x[off + S_R:off + S_R + 9] = R.ravel()
         x[off + S_B:off + S_B + 3] = b
         x[off + S_OMEGA:off + S_OMEGA + 3] = Omega
-        x[off + S_NU:off + S_NU + 3] = nu
+        x[off + S_V:off + S_V + 3] = v_eci
     return x

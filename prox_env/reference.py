@@ -1,20 +1,35 @@
-"""Plain-numpy reference implementation of the truth model and RK4.
+"""Plain-numpy reference implementation of the truth model and its integrators.
 
 A second, deliberately literal implementation of docs/model.md §3 written with 3x3
 matrices and ``np.cross`` straight from the equations, sharing nothing with the
-compiled kernels of :mod:`prox_env.dynamics` except the array layouts. It is the
-oracle the fast path is tested against (agreement to 1e-9 over a 600 s run)
-and the baseline ``prox-env bench`` times. It is slow (~1 ms per RK4 step);
-never use it in a loop that matters.
+compiled kernels of :mod:`prox_env.dynamics` except the array layouts.
+
+* :func:`state_derivative_ref` is the paper's formulation, on the **paper form**
+  of the state: the layout of :mod:`prox_env.layout` with the BODY-frame velocity
+  ``nu`` in the velocity slot (``S_NU``) instead of the ECI velocity ``v = R nu``
+  (:func:`to_paper_form`, :func:`from_paper_form` convert).
+* :func:`solve_ref` integrates it with scipy's DOP853 at tight tolerances: the
+  converged truth the fast integrator's accuracy is tested against (its error, not
+  just its implementation).
+* :func:`rkmk4_step_ref` / :func:`propagate_ref` are the fast path's scheme
+  (RKMK4 on the layout form, rates from the paper-form derivative through
+  ``v = R nu``) written out literally: the oracle of the implementation (agreement
+  to 1e-9 over a 600 s run) and the baseline ``prox-env bench`` times. Slow
+  (~1 ms per step); never use them in a loop that matters.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .dynamics import MAX_ROTATION_PER_STEP, SUBSTEP_REFERENCE_RATE
 from .layout import (FOLLOWER, LEADER, P_DIST_PHASE, P_DIST_SCALE, P_FOLLOWER_J,
                      P_FOLLOWER_M, P_GG_ON, P_J2, P_J2_ON, P_LEADER_J, P_LEADER_M,
-                     P_MU, P_RE, S_B, S_NU, S_OMEGA, S_R)
+                     P_MU, P_RE, S_B, S_OMEGA, S_R, S_V)
+
+#: velocity slot of the paper form: the body-frame velocity nu = R^T v
+S_NU = S_V
+BODIES = (LEADER, FOLLOWER)
 
 
 def _skew(a: np.ndarray) -> np.ndarray:
@@ -66,8 +81,26 @@ def _body_derivative(block, J, m, params, wrench):
     return np.concatenate([(R @ _skew(omega)).ravel(), R @ nu, omega_dot, nu_dot])
 
 
+def to_paper_form(x):
+    """The paper form of a state: nu = R^T v in the velocity slot."""
+    y = np.array(x, dtype=float)
+    for off in BODIES:
+        R = y[off + S_R:off + S_R + 9].reshape(3, 3)
+        y[off + S_NU:off + S_NU + 3] = R.T @ x[off + S_V:off + S_V + 3]
+    return y
+
+
+def from_paper_form(y):
+    """Inverse of :func:`to_paper_form`: v = R nu in the velocity slot."""
+    x = np.array(y, dtype=float)
+    for off in BODIES:
+        R = x[off + S_R:off + S_R + 9].reshape(3, 3)
+        x[off + S_V:off + S_V + 3] = R @ y[off + S_NU:off + S_NU + 3]
+    return x
+
+
 def state_derivative_ref(x, t, u, params):
-    """d/dt of the flat two-body state (layout of :mod:`prox_env.layout`)."""
+    """d/dt of the flat two-body state in the PAPER form (body velocity nu), Eq. 1-4."""
     J0 = params[P_LEADER_J:P_LEADER_J + 9].reshape(3, 3)
     J1 = params[P_FOLLOWER_J:P_FOLLOWER_J + 9].reshape(3, 3)
     d = params[P_DIST_SCALE] * disturbance_ref(t + params[P_DIST_PHASE])
@@ -77,24 +110,114 @@ def state_derivative_ref(x, t, u, params):
     ])
 
 
+def state_derivative_eci_ref(x, t, u, params):
+    """d/dt of the layout-form state (ECI velocity v = R nu): the paper-form
+    derivative with dv/dt = d(R nu)/dt = R [Omega]x nu + R dnu/dt."""
+    y = to_paper_form(x)
+    d = state_derivative_ref(y, t, u, params)
+    for off in BODIES:
+        R = x[off + S_R:off + S_R + 9].reshape(3, 3)
+        omega, nu = y[off + S_OMEGA:off + S_OMEGA + 3], y[off + S_NU:off + S_NU + 3]
+        d[off + S_V:off + S_V + 3] = R @ (np.cross(omega, nu) + d[off + S_NU:off + S_NU + 3])
+    return d
+
+
+def solve_ref(x, t0, t1, u, params, rtol=1e-12):
+    """Layout-form state at t1 from ``x`` at t0 with ``u`` held: scipy DOP853 on the
+    paper-form :func:`state_derivative_ref` (R integrated as 9 free entries, not
+    projected). Needs scipy."""
+    from scipy.integrate import solve_ivp
+
+    y0 = to_paper_form(x)
+    atol = np.empty(y0.shape[0])
+    for off in BODIES:
+        atol[off + S_R:off + S_R + 9] = 1e-14
+        atol[off + S_B:off + S_B + 3] = 1e-6
+        atol[off + S_OMEGA:off + S_OMEGA + 3] = 1e-14
+        atol[off + S_NU:off + S_NU + 3] = 1e-9
+    sol = solve_ivp(lambda t, y: state_derivative_ref(y, t, u, params), (t0, t1), y0,
+                    method="DOP853", rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(sol.message)
+    return from_paper_form(sol.y[:, -1])
+
+
+def exp_so3_ref(w):
+    """exp([w]x) = I + sin(t)/t [w]x + (1 - cos t)/t^2 [w]x^2, t = ||w||."""
+    t = np.linalg.norm(w)
+    W = _skew(w)
+    if t < 1e-8:
+        return np.eye(3) + W + 0.5 * W @ W
+    return np.eye(3) + np.sin(t) / t * W + (1.0 - np.cos(t)) / t**2 * W @ W
+
+
+def dexpinv_ref(theta, omega):
+    """Right-trivialised dexp^-1: theta' for R = R0 exp([theta]x), R' = R [omega]x,
+    series to the second commutator: omega + theta x omega / 2 + theta x (theta x omega) / 12."""
+    return omega + 0.5 * np.cross(theta, omega) + np.cross(theta, np.cross(theta, omega)) / 12.0
+
+
 def _project_so3(x):
-    for off in (LEADER, FOLLOWER):
+    for off in BODIES:
         R = x[off + S_R:off + S_R + 9].reshape(3, 3)
         x[off + S_R:off + S_R + 9] = (R @ (3.0 * np.eye(3) - R.T @ R) / 2.0).ravel()
     return x
 
 
-def rk4_step_ref(x, t, h, u, params):
-    """One classical RK4 step (returns a new state), then R re-projected onto SO(3)."""
-    k1 = state_derivative_ref(x, t, u, params)
-    k2 = state_derivative_ref(x + 0.5 * h * k1, t + 0.5 * h, u, params)
-    k3 = state_derivative_ref(x + 0.5 * h * k2, t + 0.5 * h, u, params)
-    k4 = state_derivative_ref(x + h * k3, t + h, u, params)
-    return _project_so3(x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+def _lie_rates(y, t, u, params, thetas):
+    """Derivative of the layout-form stage state ``y``, with the attitude slots
+    (first 3) holding dexp^-1_{-theta}(Omega) for the stage's Lie-algebra increment."""
+    k = state_derivative_eci_ref(y, t, u, params)
+    for off, theta in zip(BODIES, thetas):
+        k[off + S_R:off + S_R + 3] = dexpinv_ref(theta, y[off + S_OMEGA:off + S_OMEGA + 3])
+        k[off + S_R + 3:off + S_R + 9] = 0.0
+    return k
+
+
+def _lie_stage(x, k, c):
+    """Stage state R exp(c k_theta), (b, Omega, v) + c k; and the thetas."""
+    y = x + c * k
+    thetas = []
+    for off in BODIES:
+        theta = c * k[off + S_R:off + S_R + 3]
+        R = x[off + S_R:off + S_R + 9].reshape(3, 3)
+        y[off + S_R:off + S_R + 9] = (R @ exp_so3_ref(theta)).ravel()
+        thetas.append(theta)
+    return y, thetas
+
+
+def rkmk4_step_ref(x, t, h, u, params):
+    """One RKMK4 step of the layout-form state (returns a new state): classical RK4
+    on (b, Omega, v) and in the Lie algebra for R, R <- R exp(theta), then R
+    re-projected onto SO(3)."""
+    zero = [np.zeros(3), np.zeros(3)]
+    k1 = _lie_rates(x, t, u, params, zero)
+    y, th = _lie_stage(x, k1, 0.5 * h)
+    k2 = _lie_rates(y, t + 0.5 * h, u, params, th)
+    y, th = _lie_stage(x, k2, 0.5 * h)
+    k3 = _lie_rates(y, t + 0.5 * h, u, params, th)
+    y, th = _lie_stage(x, k3, h)
+    k4 = _lie_rates(y, t + h, u, params, th)
+    x_new, _ = _lie_stage(x, (k1 + 2 * k2 + 2 * k3 + k4) / 6.0, h)
+    return _project_so3(x_new)
+
+
+def substeps_ref(x, h):
+    """Sub-steps of one step of h: the rule of :func:`prox_env.dynamics.substeps`
+    (the scheme's two constants are shared, the arithmetic is not)."""
+    w = max(np.linalg.norm(x[off + S_OMEGA:off + S_OMEGA + 3]) for off in BODIES)
+    turn = w * abs(h)
+    if turn <= MAX_ROTATION_PER_STEP or not np.isfinite(turn) or turn >= 1e6:
+        return 1
+    allowed = MAX_ROTATION_PER_STEP * min(1.0, (SUBSTEP_REFERENCE_RATE / w) ** 0.25)
+    return int(np.ceil(turn / allowed))
 
 
 def propagate_ref(x, t0, h, n_steps, u, params):
-    """``n_steps`` RK4 steps from t0 with ``u`` held; returns the new state."""
+    """``n_steps`` steps of h from t0 with ``u`` held, each one RKMK4 step or
+    :func:`substeps_ref` equal ones; returns the new state."""
     for k in range(n_steps):
-        x = rk4_step_ref(x, t0 + k * h, h, u, params)
+        n = substeps_ref(x, h)
+        for j in range(n):
+            x = rkmk4_step_ref(x, t0 + k * h + j * (h / n), h / n, u, params)
     return x

@@ -23,7 +23,19 @@ from numba import njit
 
 from . import lie
 from .dynamics import follower_acceleration
-from .layout import FOLLOWER, LEADER, S_B, S_NU, S_OMEGA, S_R
+from .layout import FOLLOWER, LEADER, S_B, S_OMEGA, S_R, S_V
+
+
+@njit(cache=True)
+def body_twist(x, off):
+    """Body twist xi = [Omega; nu] (6,) of the body block at ``off``; the state holds
+    the ECI velocity v, and nu = R^T v."""
+    xi = np.empty(6)
+    for i in range(3):
+        xi[i] = x[off + S_OMEGA + i]
+        xi[3 + i] = (x[off + S_R + i] * x[off + S_V] + x[off + S_R + 3 + i] * x[off + S_V + 1]
+                     + x[off + S_R + 6 + i] * x[off + S_V + 2])
+    return xi
 
 
 @njit(cache=True)
@@ -31,8 +43,7 @@ def body_pose(x, off):
     """(R (3,3), b (3,), xi (6,)) of the body block at ``off``."""
     R = x[off + S_R:off + S_R + 9].copy().reshape(3, 3)
     b = x[off + S_B:off + S_B + 3].copy()
-    xi = x[off + S_OMEGA:off + S_NU + 3].copy()
-    return R, b, xi
+    return R, b, body_twist(x, off)
 
 
 @njit(cache=True)
@@ -64,8 +75,8 @@ def tracking_error(Q, X, p_f):
 def relative_state(x, p_f):
     """(eta_tilde (6,), xi_rel (6,)) of the two-body state ``x``."""
     Q, X = relative_pose(x)
-    xi0 = x[LEADER + S_OMEGA:LEADER + S_NU + 3]
-    xi = x[FOLLOWER + S_OMEGA:FOLLOWER + S_NU + 3]
+    xi0 = body_twist(x, LEADER)
+    xi = body_twist(x, FOLLOWER)
     return tracking_error(Q, X, p_f), relative_twist(Q, X, xi, xi0)
 
 
@@ -80,8 +91,8 @@ def inverse_relative_adjoint(Q, X):
 def relative_acceleration(x, t, u, p):
     """d xi_rel / dt from the truth model (Eq. 27-28) under follower control ``u``."""
     Q, X = relative_pose(x)
-    xi0 = x[LEADER + S_OMEGA:LEADER + S_NU + 3].copy()
-    xi = x[FOLLOWER + S_OMEGA:FOLLOWER + S_NU + 3].copy()
+    xi0 = body_twist(x, LEADER)
+    xi = body_twist(x, FOLLOWER)
     xi0_dot, xi_dot = follower_acceleration(x, t, u, p)
     Ad_inv = inverse_relative_adjoint(Q, X)
     return (xi_dot + lie.mat_vec(lie.ad(xi), lie.mat_vec(Ad_inv, xi0))

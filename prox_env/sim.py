@@ -21,9 +21,10 @@ from .config import Scenario
 from .control import Controller, ZeroController, check_wrench
 from .dynamics import propagate
 from .episode import episode_arrays
+from .dynamics import state_health
 from .kernel import STATUS_NAMES, STATUS_NON_FINITE, STATUS_TIME_LIMIT
-from .layout import FOLLOWER, LEADER, P_FOLLOWER_M, S_B, S_NU, S_OMEGA, S_R
-from .relative import control_snapshot
+from .layout import FOLLOWER, LEADER, P_FOLLOWER_M
+from .relative import body_pose, control_snapshot
 from .scoring import table3_metrics
 
 
@@ -50,9 +51,12 @@ class Trajectory:
     each controller diagnostic (e.g. adaptive estimates) as an (n,) array, and
     ``saturated`` (1 where any channel of the command exceeded its limit).
 
-    ``status`` says how the run ended: ``"time_limit"`` (it reached t_f) or
+    ``status`` says how the run ended: ``"time_limit"`` (it reached t_f),
     ``"non_finite"`` (the state stopped being finite; the histories end at the last
-    finite state, whose errors the metrics are, and the remaining time is not run).
+    finite state, whose errors the metrics are, and the remaining time is not run), or
+    one of the statuses of a state outside the truth model's validity range
+    (``"not_orthonormal"``, ``"unbound_orbit"``, ``"rate_beyond_validated"``:
+    :func:`prox_env.dynamics.state_health`), checked at every control step.
     ``saturation`` summarises the actuator saturation: the fraction of applied control
     steps at which any channel saturated, and ``saturated_to_end_s``, how long the
     command stayed saturated without a break up to the end of the run.
@@ -88,8 +92,7 @@ class Trajectory:
 
 
 def _record_body(x, off):
-    return (x[off + S_R:off + S_R + 9].reshape(3, 3), x[off + S_B:off + S_B + 3],
-            x[off + S_OMEGA:off + S_NU + 3])
+    return body_pose(x, off)
 
 
 def simulate(scenario: Scenario, controller: Controller | None = None, *,
@@ -123,12 +126,17 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
             status, last = STATUS_NON_FINITE, k - 1
             break
         snap = control_snapshot(x, t, p, p_f)
-        u_cmd = check_wrench(controller(snap), name)
-        u_app = saturate(u_cmd, limits)
         for prefix, off in (("leader", LEADER), ("follower", FOLLOWER)):
             R, b, xi = _record_body(x, off)
             rec[f"{prefix}_R"][k], rec[f"{prefix}_b"][k], rec[f"{prefix}_xi"][k] = R, b, xi
         rec["eta"][k], rec["xi_rel"][k] = snap.eta_tilde, snap.xi_rel
+        health = state_health(x, p)
+        if health != 0:  # finite, but outside the truth model's validity range: stop here
+            status, last = STATUS_NON_FINITE + health, k
+            rec["u_cmd"][k] = rec["u_applied"][k] = 0.0
+            break
+        u_cmd = check_wrench(controller(snap), name)
+        u_app = saturate(u_cmd, limits)
         rec["u_cmd"][k], rec["u_applied"][k] = u_cmd, u_app
         saturated[k] = float(np.any(np.abs(u_cmd) > limits))
         if hasattr(controller, "diagnostics"):
@@ -142,7 +150,8 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
     rec = {key: value[:rows] for key, value in rec.items()}
     diagnostics = {key: value[:rows] for key, value in diagnostics.items()}
     diagnostics["saturated"] = saturated[:rows]
-    applied = rows - 1 if status == STATUS_TIME_LIMIT else rows  # the last row's was held
+    # the last row's wrench was not applied, except when applying it led to a NaN state
+    applied = rows if status == STATUS_NON_FINITE else rows - 1
     metrics = table3_metrics(rec["eta"][-1], rec["xi_rel"][-1], rec["u_applied"][:applied],
                              p[P_FOLLOWER_M], period)
     return Trajectory(t=times[:rows], metrics=metrics, scenario_name=scenario.name,

@@ -70,7 +70,8 @@ def test_reload_and_evaluate_trained_models(trained):
 
 def test_resume_from_a_run(trained, tmp_path):
     cfg = tiny_config("ppo")
-    model = train(cfg, tmp_path / "resumed", resume=trained["ppo"], progress_bar=False)
+    model = train(cfg, tmp_path / "resumed", resume=trained["ppo"], timesteps=cfg.n_timesteps,
+                  progress_bar=False)
     assert model.num_timesteps >= 2 * cfg.n_timesteps - cfg.n_envs * 64
 
 
@@ -112,8 +113,7 @@ def test_compare_writes_tables_and_plots(tmp_path):
 def test_unknown_algorithm():
     with pytest.raises(AgentConfigError, match="unknown algorithm 'dqn'"):
         load_agent_config(algo="dqn")
-    with pytest.raises(SystemExit):
-        main(["train", "--algo", "dqn"])
+    assert main(["train", "--algo", "dqn"]) == 2  # argparse: one line, exit 2
 
 
 def test_config_key_sb3_does_not_accept(tmp_path):

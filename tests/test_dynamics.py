@@ -7,7 +7,7 @@ import pytest
 from prox_env import dynamics, reference
 from prox_env.config import load_scenario
 from prox_env.layout import (FOLLOWER, LEADER, P_DIST_SCALE, P_FOLLOWER_J, P_FOLLOWER_JINV,
-                             P_J2_ON, P_MU, S_B, S_NU, S_OMEGA, S_R)
+                             P_J2_ON, P_MU, S_B, S_OMEGA, S_R, S_V)
 from prox_env.episode import episode_arrays
 
 RNG = np.random.default_rng(20170229)
@@ -89,7 +89,7 @@ def free_body_state(rng, omega_norm):
         x[off + S_B:off + S_B + 3] = [7e6, 0.0, 0.0]
         w = rng.normal(size=3)
         x[off + S_OMEGA:off + S_OMEGA + 3] = omega_norm * w / np.linalg.norm(w)
-        x[off + S_NU:off + S_NU + 3] = [0.0, 1.0, 0.0]
+        x[off + S_V:off + S_V + 3] = [0.0, 1.0, 0.0]
     return x
 
 
@@ -145,8 +145,51 @@ def test_fast_state_derivative_matches_reference_pointwise():
     dx = np.empty(36)
     for t in (0.0, 37.3, 412.9):
         dynamics.state_derivative(x, t, u, p, dx)
-        np.testing.assert_allclose(dx, reference.state_derivative_ref(x, t, u, p),
+        np.testing.assert_allclose(dx, reference.state_derivative_eci_ref(x, t, u, p),
                                    rtol=1e-12, atol=1e-18)
+
+
+def rotation_angle(Ra, Rb):
+    D = Ra.T @ Rb
+    w = 0.5 * np.array([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
+    return np.arctan2(np.linalg.norm(w), 0.5 * (np.trace(D) - 1.0))
+
+
+def assert_close_to_converged(x_fast, x_ref, pos_tol=1e-2, att_tol=1e-6):
+    for off in (LEADER, FOLLOWER):
+        db = x_fast[off + S_B:off + S_B + 3] - x_ref[off + S_B:off + S_B + 3]
+        assert np.linalg.norm(db) < pos_tol
+        U, _, Vt = np.linalg.svd(x_ref[off + S_R:off + S_R + 9].reshape(3, 3))  # DOP853 R drifts
+        assert rotation_angle(x_fast[off + S_R:off + S_R + 9].reshape(3, 3), U @ Vt) < att_tol
+
+
+def test_full_torque_and_force_600s_matches_converged_solution():
+    """The scheme's ERROR (not its implementation): full torque spins the follower up
+    to ~0.9 rad/s in 600 s; position within 1 cm and attitude within 1e-6 rad of
+    DOP853 at rtol 1e-12 on the paper-form literal derivative (measured: 4e-6 m,
+    2.4e-9 rad; the old RK4 on the body velocity was off by 1.1 m and 5e-5 rad)."""
+    scenario = load_scenario("paper_tf600")
+    p = episode_arrays(scenario)[1]
+    x0 = episode_arrays(scenario)[0]
+    u = np.array([0.01] * 3 + [5.67] * 3)
+    x = x0.copy()
+    dynamics.propagate(x, 0.0, 0.1, 6000, u, p)
+    assert np.linalg.norm(x[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]) > 0.8
+    assert_close_to_converged(x, reference.solve_ref(x0, 0.0, 600.0, u, p))
+
+
+def test_bang_bang_control_matches_converged_solution():
+    """Period-2 bang-bang on every channel (1 s control periods) over 120 s."""
+    scenario = load_scenario("paper_tf600")
+    p = episode_arrays(scenario)[1]
+    x = episode_arrays(scenario)[0]
+    y = x.copy()
+    limits = np.array([0.01] * 3 + [5.67] * 3)
+    for k in range(120):
+        u = limits if k % 2 == 0 else -limits
+        dynamics.propagate(x, float(k), 0.1, 10, u, p)
+        y = reference.solve_ref(y, float(k), float(k + 1), u, p)
+    assert_close_to_converged(x, y, pos_tol=1e-4, att_tol=1e-9)
 
 
 def test_rotation_stays_in_so3_over_1800s():
@@ -177,3 +220,36 @@ def test_batch_propagation_equals_single():
         xi = x.copy()
         dynamics.propagate(xi, t0[i], 0.1, 10, us[i], ps[i])
         np.testing.assert_array_equal(xs[i], xi)
+
+
+def test_state_health_flags_corrupt_escaping_and_overspun_states():
+    scenario = load_scenario("paper_tf600")
+    p = episode_arrays(scenario)[1]
+    x = episode_arrays(scenario)[0]
+    assert dynamics.state_health(x, p) == dynamics.HEALTH_OK
+    bad = x.copy()
+    bad[FOLLOWER + S_R] += 1e-6
+    assert dynamics.state_health(bad, p) == dynamics.HEALTH_NOT_ORTHONORMAL
+    bad = x.copy()
+    bad[FOLLOWER + S_V:FOLLOWER + S_V + 3] *= 3.0  # beyond escape speed
+    assert dynamics.state_health(bad, p) == dynamics.HEALTH_UNBOUND_ORBIT
+    bad = x.copy()
+    bad[FOLLOWER + S_OMEGA] = 1.1 * dynamics.MAX_VALIDATED_RATE
+    assert dynamics.state_health(bad, p) == dynamics.HEALTH_RATE
+    bad = x.copy()
+    bad[FOLLOWER + S_B] = np.nan
+    assert dynamics.state_health(bad, p) != dynamics.HEALTH_OK
+    # a 600 s full-torque spin-up stays healthy
+    dynamics.propagate(x, 0.0, 0.1, 6000, np.array([0.01] * 3 + [5.67] * 3), p)
+    assert dynamics.state_health(x, p) == dynamics.HEALTH_OK
+
+
+def test_substeps_only_above_the_rotation_limit():
+    x = episode_arrays(load_scenario("paper_tf600"))[0]
+    assert dynamics.substeps(x, 0.1) == 1
+    axis = np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])
+    x[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3] = 1.9 * axis
+    assert dynamics.substeps(x, 0.1) == 1  # what the actuator limits allow in 600 s
+    x[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3] = 4.6 * axis
+    assert dynamics.substeps(x, 0.1) == 3
+    assert dynamics.substeps(x, -0.1) == 3

@@ -7,13 +7,12 @@ import pytest
 
 from prox_env import dynamics, orbit
 from prox_env.config import load_scenario
-from prox_env.layout import LEADER, S_B, S_NU, S_R
+from prox_env.layout import LEADER, S_B, S_V
 from prox_env.episode import episode_arrays
 
 
 def leader_rv(x):
-    R = x[LEADER + S_R:LEADER + S_R + 9].reshape(3, 3)
-    return x[LEADER + S_B:LEADER + S_B + 3].copy(), R @ x[LEADER + S_NU:LEADER + S_NU + 3]
+    return x[LEADER + S_B:LEADER + S_B + 3].copy(), x[LEADER + S_V:LEADER + S_V + 3].copy()
 
 
 def point_mass_setup():
