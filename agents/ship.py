@@ -6,7 +6,9 @@ By default the shipped model is the evaluation callback's best on
 ProxOpsPaper-v0 (``best/best_model.zip`` with ``best/vecnormalize.pkl``);
 ``--final`` ships the last model instead. Also copied: ``config.yaml``,
 ``env_spec.json``, ``training.json``, ``training_curve.png`` and the evaluation
-history; not the checkpoints or the TensorBoard logs.
+history (of the whole run: a run continued with ``prox-env train --resume`` keeps one
+directory); not the checkpoints, replay buffers or TensorBoard logs. The shipped
+training.json says which model it is and at how many steps (``shipped_timesteps``).
 """
 
 from __future__ import annotations
@@ -14,9 +16,19 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import zipfile
 from pathlib import Path
 
 KEEP = ("config.yaml", "env_spec.json", "training.json", "training_curve.png")
+
+
+def _model_timesteps(zip_path: Path):
+    """The steps an SB3 model zip was saved at (None if it does not say)."""
+    try:
+        with zipfile.ZipFile(zip_path) as zf:
+            return int(json.loads(zf.read("data"))["num_timesteps"])
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
 
 
 def ship(run_dir, dest, final: bool = False) -> Path:
@@ -33,6 +45,7 @@ def ship(run_dir, dest, final: bool = False) -> Path:
     shutil.copy2(run / "eval" / "evaluations.npz", dest / "evaluations.npz")
     info = json.loads((dest / "training.json").read_text())
     info["shipped"] = "final model" if final else "best model of the evaluation callback"
+    info["shipped_timesteps"] = _model_timesteps(model)
     (dest / "training.json").write_text(json.dumps(info, indent=2))
     return dest
 

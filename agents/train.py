@@ -1,31 +1,292 @@
 """Train a PPO or SAC agent on prox_env.
 
     prox-env train --algo ppo [--config configs/agents/ppo.yaml] [--timesteps N]
-                   [--seed S] [--n-envs K] [--out DIR] [--resume DIR_OR_ZIP]
+                   [--seed S] [--n-envs K] [--out DIR] [--force]
+                   [--resume DIR_OR_ZIP] [--save-replay-buffer]
 
 Output directory layout (one run)::
 
-    DIR/model.zip             final model
-    DIR/vecnormalize.pkl      observation / reward normalisation statistics
+    DIR/model.zip             latest model (end of the last segment, or where it was interrupted)
+    DIR/vecnormalize.pkl      its observation / reward normalisation statistics
+    DIR/replay_buffer.pkl     its replay buffer (SAC with --save-replay-buffer)
     DIR/config.yaml           the resolved configuration (what actually ran)
     DIR/env_spec.json         env id, observation layout and spaces (checked on load)
+    DIR/training.json         steps, wall time, steps/s; one entry per segment (resumes)
     DIR/best/best_model.zip   best model on the evaluation env (+ best/vecnormalize.pkl)
-    DIR/checkpoints/          periodic checkpoints (+ their normalisation stats)
-    DIR/eval/evaluations.npz  evaluation history;  DIR/training_curve.png
+    DIR/checkpoints/          <algo>_<N>_steps.zip with <algo>_vecnormalize_<N>_steps.pkl
+                              (+ <algo>_replay_buffer_<N>_steps.pkl): CheckpointCallback's names
+    DIR/eval/evaluations.npz  evaluation history of the whole run (across resumes)
+    DIR/training_curve.png    evaluation return vs steps
     DIR/tb/                   TensorBoard logs
+
+Run directories are never overwritten or mixed:
+
+* ``--out DIR`` must not exist or be empty; a non-empty DIR is refused (continue it
+  with ``--resume DIR``, or pass ``--force`` to delete its contents first). Without
+  ``--out`` each run gets a fresh numbered directory, as rl-zoo does: ``runs/<algo>_1``,
+  ``runs/<algo>_2``, ... (one more than the highest number there). An output
+  location that cannot be written is refused before anything is built.
+* Ctrl-C saves the current model, its normalisation statistics (and replay buffer) as
+  a checkpoint and as DIR/model.zip, writes training.json with ``"interrupted": true``
+  and exits with status 130; ``--resume DIR`` continues from there.
+* ``--resume DIR`` continues from the newest state of DIR (the checkpoint or model.zip
+  with the most steps, never best/), with the normalisation statistics and replay
+  buffer saved with that state; ``--resume DIR/checkpoints/<algo>_<N>_steps.zip``
+  from that checkpoint. It writes into DIR itself (new checkpoints beside the old
+  ones, the evaluation history and best model carried on), or into ``--out NEW``.
+  ``--timesteps N`` then means N more steps; by default the steps left to the
+  config's ``n_timesteps``. Without ``--config`` the run's own config.yaml is used.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
+import os
+import re
+import shutil
+import tempfile
 import time
+import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
 from .config import AgentConfig, algo_class, load_agent_config, resolve_policy_kwargs
 from .envs import env_spec_record, make_eval_env, make_training_env
+
+#: Where runs go without ``--out`` (relative to the working directory).
+RUNS_ROOT = Path("runs")
+#: What a prox-env train run directory holds before its first step (``--force`` only
+#: deletes directories that have one of these).
+RUN_MARKERS = ("config.yaml", "env_spec.json", "training.json")
+
+
+class RunDirError(ValueError):
+    """An output or resume location that cannot be used; the message says why."""
+
+
+class TrainingInterrupted(KeyboardInterrupt):
+    """Ctrl-C during training, after the state was saved (``str()`` is the one line
+    the CLI prints; exit status 130)."""
+
+    def __init__(self, algo: str, steps: int, checkpoint: Path, out: Path):
+        self.algo, self.steps, self.checkpoint, self.out = algo, steps, Path(checkpoint), Path(out)
+        super().__init__(f"interrupted at {steps:,} steps; saved {self.checkpoint}; continue "
+                         f"with: prox-env train --algo {algo} --resume {self.out}")
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+# --------------------------------------------------------------------------------------
+# Files of a run: checkpoints, the state to resume from
+# --------------------------------------------------------------------------------------
+
+
+def checkpoint_paths(folder, prefix: str, steps: int) -> tuple[Path, Path, Path]:
+    """(model, normalisation, replay buffer) of SB3's CheckpointCallback at ``steps``."""
+    folder = Path(folder)
+    return (folder / f"{prefix}_{steps}_steps.zip",
+            folder / f"{prefix}_vecnormalize_{steps}_steps.pkl",
+            folder / f"{prefix}_replay_buffer_{steps}_steps.pkl")
+
+
+_CHECKPOINT = re.compile(r"(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip")
+
+
+@dataclass(frozen=True)
+class ResumeState:
+    """A saved model to continue, with the files saved with it."""
+
+    model: Path
+    steps: int
+    #: The normalisation statistics saved with the model (``expected_stats``), or None.
+    stats: Path | None
+    expected_stats: Path
+    replay_buffer: Path | None
+    #: The run directory the model belongs to.
+    run_dir: Path
+    #: Whether no state of ``run_dir`` has more steps.
+    newest: bool = True
+
+    def describe(self) -> str:
+        return (f"resuming from {self.model} at {self.steps:,} steps (normalisation "
+                f"{self.stats or 'none'}, replay buffer {self.replay_buffer or 'none'})")
+
+
+def _zip_steps(path: Path) -> int:
+    """``num_timesteps`` stored in an SB3 model zip."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            return int(json.loads(zf.read("data"))["num_timesteps"])
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
+        raise RunDirError(f"cannot read the step count of {path}: not an SB3 model zip "
+                          f"({' '.join(str(exc).split())})") from None
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _state_of_zip(zip_path: Path, run_dir: Path | None = None) -> ResumeState:
+    """The state of one model zip: a checkpoint ``<prefix>_<N>_steps.zip`` with its
+    ``<prefix>_vecnormalize_<N>_steps.pkl``, or any other zip (model.zip) with the
+    ``vecnormalize.pkl`` / ``replay_buffer.pkl`` beside it."""
+    folder = zip_path.parent
+    match = _CHECKPOINT.fullmatch(zip_path.name)
+    if match:
+        steps = int(match["steps"])
+        _, stats, buffer = checkpoint_paths(folder, match["prefix"], steps)
+        default_run = folder.parent if folder.name == "checkpoints" else folder
+    else:
+        stats, buffer = folder / "vecnormalize.pkl", folder / "replay_buffer.pkl"
+        default_run = folder.parent if folder.name == "best" else folder
+        info = _read_json(folder / "training.json") if zip_path.name == "model.zip" else {}
+        # (a shipped folder's training.json describes the run, not its best model)
+        steps = None if "shipped" in info else info.get("timesteps")
+        if not isinstance(steps, int) or isinstance(steps, bool):
+            steps = _zip_steps(zip_path)
+    return ResumeState(model=zip_path, steps=steps, stats=stats if stats.is_file() else None,
+                       expected_stats=stats,
+                       replay_buffer=buffer if buffer.is_file() else None,
+                       run_dir=run_dir or default_run)
+
+
+def run_states(run_dir, algo: str) -> list[ResumeState]:
+    """Every state of a run directory that can be resumed (its checkpoints and
+    model.zip; not best/), oldest first; at equal steps a checkpoint comes last."""
+    run_dir = Path(run_dir)
+    states = []
+    if (run_dir / "model.zip").is_file():
+        states.append(_state_of_zip(run_dir / "model.zip", run_dir))
+    folder = run_dir / "checkpoints"
+    if folder.is_dir():
+        for path in folder.iterdir():
+            match = _CHECKPOINT.fullmatch(path.name)
+            if match and match["prefix"] == algo and path.is_file():
+                states.append(_state_of_zip(path, run_dir))
+    return sorted(states, key=lambda s: (s.steps, s.model.name != "model.zip"))
+
+
+def find_resume_state(algo: str, path) -> ResumeState:
+    """What ``--resume PATH`` continues: for a run directory its newest state, for a
+    zip that model with its own statistics and replay buffer."""
+    path = Path(path)
+    if path.is_dir():
+        states = run_states(path, algo)
+        if not states:
+            raise RunDirError(f"nothing to resume in {path}: no model.zip and no "
+                              f"checkpoints/{algo}_<N>_steps.zip")
+        return states[-1]
+    if not path.is_file() and path.with_suffix(".zip").is_file():
+        path = path.with_suffix(".zip")
+    if not path.is_file():
+        raise RunDirError(f"--resume {path}: no such run directory or model file")
+    state = _state_of_zip(path)
+    newest = max((s.steps for s in run_states(state.run_dir, algo)), default=state.steps)
+    return dataclasses.replace(state, newest=state.steps >= newest)
+
+
+def resume_config_path(state: ResumeState) -> Path | None:
+    """The configuration a resumed run ran with (its config.yaml), if there is one."""
+    path = state.run_dir / "config.yaml"
+    return path if path.is_file() else None
+
+
+# --------------------------------------------------------------------------------------
+# The output directory
+# --------------------------------------------------------------------------------------
+
+
+def default_run_dir(algo: str, root=RUNS_ROOT) -> Path:
+    """``<root>/<algo>_<N>``, N one more than the highest number already there (rl-zoo's
+    numbering)."""
+    root = Path(root)
+    numbers = [int(m[1]) for p in (root.iterdir() if root.is_dir() else ())
+               if (m := re.fullmatch(rf"{re.escape(algo)}_(\d+)", p.name))]
+    return root / f"{algo}_{max(numbers, default=0) + 1}"
+
+
+def _is_within(path: Path, folder: Path) -> bool:
+    path, folder = path.resolve(), folder.resolve()
+    return path == folder or folder in path.parents
+
+
+def _ensure_writable(out: Path) -> None:
+    """Create ``out`` (and its parents) and check a file can be written in it."""
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"run directory {out} exists and is not a directory")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise RunDirError(f"cannot create run directory {out}: {parent} is not a "
+                                  f"directory")
+            break
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise RunDirError(f"run directory {out} is not writable: "
+                          f"{exc.strerror or exc}") from None
+
+
+def _clear(out: Path) -> None:
+    """Delete the contents of a previous run in ``out`` (``--force``)."""
+    if _is_within(Path.cwd(), out):
+        raise RunDirError(f"--force would delete {out}, which holds the working directory")
+    if not any((out / name).exists() for name in RUN_MARKERS):
+        raise RunDirError(f"--force: {out} does not look like a prox-env train run directory "
+                          f"(no {', '.join(RUN_MARKERS)}); not deleting it, remove it yourself")
+    for child in out.iterdir():
+        if child.is_dir() and not child.is_symlink():
+            shutil.rmtree(child)
+        else:
+            child.unlink()
+
+
+def prepare_out(algo: str, out=None, *, force: bool = False,
+                state: ResumeState | None = None) -> tuple[Path, bool]:
+    """(run directory, whether it continues ``state``'s own directory), created and
+    checked writable; refuses a non-empty directory unless ``force`` (which deletes its
+    contents) or it is the resumed run's own."""
+    if out is None:
+        out = state.run_dir if state is not None else default_run_dir(algo)
+    out = Path(out)
+    continuing = state is not None and out.resolve() == state.run_dir.resolve()
+    if continuing:
+        if not any((out / name).is_dir() for name in ("checkpoints", "eval")):
+            raise RunDirError(f"{state.model} is not in a prox-env train run directory (no "
+                              f"checkpoints/ or eval/ in {out}): pass --out NEW_DIR to "
+                              f"continue it in a new one")
+        if force:
+            raise RunDirError(f"--force with --resume {state.model} would delete the run it "
+                              f"continues; pass --out NEW_DIR to continue elsewhere")
+        if not state.newest:
+            raise RunDirError(f"{state.model} ({state.steps:,} steps) is not the newest state "
+                              f"of {out}; continuing it there would mix two histories: pass "
+                              f"--out NEW_DIR")
+    elif out.is_dir() and any(out.iterdir()):
+        if not force:
+            raise RunDirError(f"run directory {out} exists and is not empty: continue it with "
+                              f"--resume {out}, or pass --force to delete its contents")
+        if state is not None and _is_within(state.model, out):
+            raise RunDirError(f"--force would delete {state.model}, the model to resume")
+        _clear(out)
+    _ensure_writable(out)
+    return out, continuing
+
+
+# --------------------------------------------------------------------------------------
+# Training
+# --------------------------------------------------------------------------------------
 
 
 def _seed_everything(seed: int) -> None:
@@ -38,9 +299,14 @@ def _seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def _callbacks(cfg: AgentConfig, out: Path, train_env, eval_env):
-    from stable_baselines3.common.callbacks import (BaseCallback, CallbackList,
-                                                    CheckpointCallback, EvalCallback)
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def _callbacks(cfg: AgentConfig, out: Path, train_env, eval_env, save_replay_buffer: bool):
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
     class SaveNormalizationOnBest(BaseCallback):
         """EvalCallback saves best_model.zip; keep its normalisation stats beside it."""
@@ -58,62 +324,327 @@ def _callbacks(cfg: AgentConfig, out: Path, train_env, eval_env):
                               deterministic=True, verbose=0)
     checkpoints = CheckpointCallback(save_freq=max(cfg.checkpoint_freq // per_env, 1),
                                      save_path=str(out / "checkpoints"), name_prefix=cfg.algo,
-                                     save_vecnormalize=True)
-    return CallbackList([evaluation, checkpoints])
+                                     save_vecnormalize=True,
+                                     save_replay_buffer=save_replay_buffer)
+    return evaluation, checkpoints
 
 
-def train(cfg: AgentConfig, out_dir, *, resume=None, progress_bar: bool = True,
-          verbose: int = 0):
-    """Train according to ``cfg`` into ``out_dir``; returns the trained model."""
-    import torch
+def _timer():
+    """A callback that times the segment from its first step (after the first env step,
+    so the kernels' JIT compilation / cache load is not counted): ``.first`` is
+    (time, steps) then."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Timer(BaseCallback):
+        first: tuple[float, int] | None = None
+
+        def _on_step(self) -> bool:
+            if self.first is None:
+                self.first = (time.perf_counter(), int(self.model.num_timesteps))
+            return True
+
+    return Timer()
+
+
+def _preload_evaluations(evaluation, source: Path, upto: int) -> int:
+    """Give the EvalCallback the history of ``source`` (rows up to ``upto`` steps), so
+    evaluations.npz and the curve cover the whole run; returns the rows carried."""
+    import numpy as np
+    if not source.is_file():
+        return 0
+    with np.load(source) as data:
+        keep = np.asarray(data["timesteps"]) <= upto
+        evaluation.evaluations_timesteps = [int(t) for t in np.asarray(data["timesteps"])[keep]]
+        evaluation.evaluations_results = [list(map(float, r))
+                                          for r in np.asarray(data["results"])[keep]]
+        evaluation.evaluations_length = [list(map(int, r))
+                                         for r in np.asarray(data["ep_lengths"])[keep]]
+        if "successes" in data.files and len(data["successes"]) == len(keep):
+            evaluation.evaluations_successes = [list(map(bool, r))
+                                                for r in np.asarray(data["successes"])[keep]]
+    return len(evaluation.evaluations_timesteps)
+
+
+def _carry_best(evaluation, state: ResumeState, out: Path, continuing: bool) -> None:
+    """best/ is only replaced by a better model: start the callback from the best mean
+    reward of the history (copying best/ to a new output directory first)."""
+    import numpy as np
+    best = state.run_dir / "best" / "best_model.zip"
+    if not best.is_file() or not evaluation.evaluations_results:
+        return
+    if not continuing:
+        if _zip_steps(best) > state.steps:  # a best model from after the resumed state
+            return
+        shutil.copytree(state.run_dir / "best", out / "best", dirs_exist_ok=True)
+    evaluation.best_mean_reward = float(max(np.mean(r) for r in evaluation.evaluations_results))
+
+
+def _keep_previous_model(state: ResumeState, algo: str) -> None:
+    """Continuing in the run's own directory: model.zip will be overwritten, so keep it
+    as a checkpoint (with its statistics and buffer) unless one of its step count exists."""
+    run = state.run_dir
+    if not (run / "model.zip").is_file():
+        return
+    steps = _state_of_zip(run / "model.zip", run).steps
+    model, stats, buffer = checkpoint_paths(run / "checkpoints", algo, steps)
+    if model.exists():
+        return
+    model.parent.mkdir(exist_ok=True)
+    for src, dst in ((run / "vecnormalize.pkl", stats), (run / "replay_buffer.pkl", buffer),
+                     (run / "model.zip", model)):
+        if src.is_file():
+            shutil.copy2(src, dst)
+
+
+def _check_normalisation(state: ResumeState, normalized: bool) -> None:
+    """A model trained with normalisation resumes with its statistics, never fresh ones."""
+    if normalized and state.stats is None:
+        raise RunDirError(f"{state.model} was trained with normalisation but its statistics "
+                          f"{state.expected_stats} are missing: refusing to resume with fresh "
+                          f"statistics")
+    if not normalized and state.stats is not None:
+        raise RunDirError(f"{state.model} was trained with normalisation ({state.stats}), but "
+                          f"the config has normalize: false")
+
+
+def _load_resume(cls, state: ResumeState, train_env, cfg: AgentConfig, out: Path, verbose: int):
+    """The model of ``state`` on ``train_env``, with its normalisation statistics and
+    replay buffer."""
+    import pickle
+
     from stable_baselines3.common.vec_env import VecNormalize
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(cfg.torch_threads)
-    _seed_everything(cfg.seed)
-    train_env = make_training_env(cfg)
-    eval_env = make_eval_env(cfg)
-    cls = algo_class(cfg.algo)
-    if resume is not None:
-        from .policies import load_model
-        model, stats = load_model(cfg.algo, resume, env=train_env)
-        if stats is not None and isinstance(train_env, VecNormalize):
-            train_env.obs_rms, train_env.ret_rms = stats.obs_rms, stats.ret_rms
-        model.set_env(train_env)
-        model.tensorboard_log = str(out / "tb")  # the loaded model points at its old run
-    else:
-        model = cls(cfg.policy, train_env, policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs),
-                    tensorboard_log=str(out / "tb"), seed=cfg.seed, verbose=verbose,
-                    device="cpu", **cfg.hyperparams)
-    (out / "config.yaml").write_text(yaml.safe_dump(cfg.to_zoo(), sort_keys=False))
-    (out / "env_spec.json").write_text(json.dumps(env_spec_record(cfg.env_id, cfg.env_kwargs),
-                                                  indent=2))
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=cfg.n_timesteps, callback=_callbacks(cfg, out, train_env, eval_env),
-                progress_bar=progress_bar, reset_num_timesteps=resume is None,
-                tb_log_name=cfg.algo)
-    wall = time.perf_counter() - t0
-    model.save(str(out / "model.zip"))
-    if isinstance(train_env, VecNormalize):
-        train_env.save(str(out / "vecnormalize.pkl"))
-    summary = {"algo": cfg.algo, "timesteps": int(model.num_timesteps), "wall_time_s": wall,
-               "timesteps_per_s": cfg.n_timesteps / wall}
-    (out / "training.json").write_text(json.dumps(summary, indent=2))
-    from .plots import plot_training_curve
-    plot_training_curve(out / "eval" / "evaluations.npz", out / "training_curve.png",
-                        title=f"{cfg.algo.upper()} on {cfg.eval_env_id}")
-    train_env.close()
-    eval_env.close()
+    from .policies import PolicyLoadError, check_env_spec
+    normalized = isinstance(train_env, VecNormalize)
+    _check_normalisation(state, normalized)
+    spec = state.run_dir / "env_spec.json"
+    check_env_spec(spec if spec.is_file() else None, train_env)
+    try:
+        model = cls.load(str(state.model), env=train_env, device="cpu",
+                         tensorboard_log=str(out / "tb"), verbose=verbose)
+    except Exception as exc:  # SB3 raises assorted errors for a wrong or corrupt file
+        raise PolicyLoadError(f"cannot load {cfg.algo.upper()} model {state.model}: "
+                              f"{' '.join(str(exc).split())}") from exc
+    if model.num_timesteps != state.steps:
+        raise RunDirError(f"{state.model} holds {model.num_timesteps:,} steps, not the "
+                          f"{state.steps:,} its name or training.json says")
+    if normalized:
+        with open(state.stats, "rb") as fh:
+            stats = pickle.load(fh)
+        if not isinstance(stats, VecNormalize):
+            raise RunDirError(f"{state.stats} is not a VecNormalize file")
+        train_env.obs_rms, train_env.ret_rms = stats.obs_rms, stats.ret_rms
+    if state.replay_buffer is not None and hasattr(model, "load_replay_buffer"):
+        model.load_replay_buffer(str(state.replay_buffer))
+        if model.replay_buffer.n_envs != train_env.num_envs:
+            raise RunDirError(f"{state.replay_buffer} holds {model.replay_buffer.n_envs} envs' "
+                              f"transitions, this run has n_envs {train_env.num_envs}")
     return model
 
 
+def _previous_segments(state: ResumeState | None) -> list[dict]:
+    """The segments of the resumed run that led to its state."""
+    if state is None:
+        return []
+    info = _read_json(state.run_dir / "training.json")
+    segments = info.get("segments")
+    if not isinstance(segments, list):  # a training.json of before segments
+        if not isinstance(info.get("timesteps"), int):
+            return []
+        segments = [{"start_steps": 0, "end_steps": info["timesteps"],
+                     "wall_time_s": info.get("wall_time_s"),
+                     "steps_per_s": info.get("timesteps_per_s"), "interrupted": False}]
+    return [s for s in segments if isinstance(s, dict)
+            and isinstance(s.get("start_steps"), int) and s["start_steps"] < state.steps]
+
+
+def train(cfg: AgentConfig, out_dir=None, *, resume=None, timesteps: int | None = None,
+          force: bool = False, save_replay_buffer: bool | None = None, callback=None,
+          progress_bar: bool = True, verbose: int = 0):
+    """Train according to ``cfg`` into ``out_dir``; returns the trained model.
+
+    ``out_dir``: a new or empty directory (``force``: delete a previous run's contents
+    first); None: ``runs/<algo>_<N>``, or with ``resume`` the resumed run's directory.
+    ``resume``: a run directory (its newest state), a model zip (module docstring) or
+    a :class:`ResumeState`.
+    ``timesteps``: the steps of this segment (default: ``cfg.n_timesteps``, resuming the
+    steps left to it). ``save_replay_buffer``: save SAC's replay buffer with the
+    checkpoints and the model (None: if the resumed state has one). ``callback``: more
+    SB3 callbacks. Ctrl-C saves the state and raises :class:`TrainingInterrupted`.
+    """
+    state = resume if isinstance(resume, ResumeState) or resume is None \
+        else find_resume_state(cfg.algo, resume)
+    if state is not None:  # (envs.make_training_env normalises when cfg.normalize is truthy)
+        _check_normalisation(state, bool(cfg.normalize))
+    out, continuing = prepare_out(cfg.algo, out_dir, force=force, state=state)
+    start = state.steps if state is not None else 0
+    if timesteps is None:
+        timesteps = cfg.n_timesteps - start
+        if timesteps <= 0:
+            raise RunDirError(f"{state.model} is at {start:,} steps, the config's n_timesteps "
+                              f"({cfg.n_timesteps:,}) is reached: pass --timesteps N to train "
+                              f"N more")
+    if save_replay_buffer is None:
+        save_replay_buffer = state is not None and state.replay_buffer is not None
+    cfg = dataclasses.replace(cfg, n_timesteps=start + timesteps)
+    if state is not None:
+        print(state.describe())
+        if not continuing:
+            print(f"continuing in {out}")
+    else:
+        print(f"training {cfg.algo.upper()} in {out}")
+
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, ProgressBarCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(cfg.torch_threads)
+    _seed_everything(cfg.seed)
+    if cfg.vec_env == "subproc":  # worker processes inherit an ignored Ctrl-C: the main
+        with _ctrl_c_ignored():   # process alone stops and saves, without their tracebacks
+            train_env = make_training_env(cfg)
+    else:
+        train_env = make_training_env(cfg)
+    eval_env = make_eval_env(cfg)
+    cls = algo_class(cfg.algo)
+    try:
+        if state is not None:
+            model = _load_resume(cls, state, train_env, cfg, out, verbose)
+        else:
+            model = cls(cfg.policy, train_env,
+                        policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs),
+                        tensorboard_log=str(out / "tb"), seed=cfg.seed, verbose=verbose,
+                        device="cpu", **cfg.hyperparams)
+        save_replay_buffer = bool(save_replay_buffer and hasattr(model, "replay_buffer"))
+        evaluation, checkpoints = _callbacks(cfg, out, train_env, eval_env, save_replay_buffer)
+        if state is not None:
+            if continuing:
+                _keep_previous_model(state, cfg.algo)
+            _preload_evaluations(evaluation, state.run_dir / "eval" / "evaluations.npz", start)
+            _carry_best(evaluation, state, out, continuing)
+            # evaluations and checkpoints stay on the run's global step grid
+            for cb in (evaluation, checkpoints):
+                cb.n_calls = start // max(cfg.n_envs, 1)
+        (out / "config.yaml").write_text(yaml.safe_dump(cfg.to_zoo(), sort_keys=False))
+        (out / "env_spec.json").write_text(json.dumps(env_spec_record(cfg.env_id,
+                                                                      cfg.env_kwargs), indent=2))
+        timer = _timer()
+        callbacks = [timer, evaluation, checkpoints]
+        progress = ProgressBarCallback() if progress_bar else None
+        if progress is not None:
+            callbacks.append(progress)
+        if callback is not None:
+            callbacks += list(callback) if isinstance(callback, (list, tuple)) else [callback]
+
+        t0 = time.perf_counter()
+        interrupted = False
+        try:
+            model.learn(total_timesteps=timesteps, callback=CallbackList(callbacks),
+                        progress_bar=False, reset_num_timesteps=state is None,
+                        tb_log_name=cfg.algo)
+        except KeyboardInterrupt:
+            interrupted = True
+        with _ctrl_c_ignored():  # a second Ctrl-C must not leave half-written files
+            t1 = time.perf_counter()
+            if progress is not None and getattr(progress, "pbar", None) is not None:
+                progress.pbar.close()
+            end = int(model.num_timesteps)
+            wall = t1 - t0
+            if timer.first is not None and end > timer.first[1] and t1 > timer.first[0]:
+                rate = (end - timer.first[1]) / (t1 - timer.first[0])
+            else:
+                rate = (end - start) / wall if wall > 0 else 0.0
+            segment = {"start_steps": start, "end_steps": end, "wall_time_s": wall,
+                       "steps_per_s": rate, "interrupted": interrupted,
+                       "resumed_from": str(state.model) if state is not None else None}
+            segments = _previous_segments(state) + [segment]
+            summary = {"algo": cfg.algo, "timesteps": end, "wall_time_s": wall,
+                       "timesteps_per_s": rate, "interrupted": interrupted,
+                       "total_timesteps": end,
+                       "total_wall_time_s": sum(s.get("wall_time_s") or 0.0 for s in segments),
+                       "segments": segments}
+            checkpoint = _save_state(model, train_env, out, cfg.algo, end, interrupted,
+                                     save_replay_buffer)
+            _write_json(out / "training.json", summary)
+            from .plots import plot_training_curve
+            plot_training_curve(out / "eval" / "evaluations.npz", out / "training_curve.png",
+                                title=f"{cfg.algo.upper()} on {cfg.eval_env_id}")
+    finally:
+        for env in (train_env, eval_env):
+            try:
+                env.close()
+            except Exception:  # noqa: BLE001 (workers may be gone after Ctrl-C)
+                pass
+    if interrupted:
+        raise TrainingInterrupted(cfg.algo, end, checkpoint, out)
+    return model
+
+
+@contextlib.contextmanager
+def _ctrl_c_ignored():
+    """Ignore Ctrl-C while the state is written, so that a second Ctrl-C does not leave
+    a half-written checkpoint (training has stopped by then anyway)."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread() \
+            or signal.getsignal(signal.SIGINT) in (None, signal.SIG_IGN):
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: None)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _save_state(model, train_env, out: Path, algo: str, steps: int, interrupted: bool,
+                save_replay_buffer: bool) -> Path:
+    """model.zip (+ vecnormalize.pkl, replay_buffer.pkl); interrupted, also a checkpoint
+    named as CheckpointCallback names them. Returns the checkpoint (or model.zip)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+    normalized = isinstance(train_env, VecNormalize)
+    saved = out / "model.zip"
+    if interrupted:
+        zip_path, stats, buffer = checkpoint_paths(out / "checkpoints", algo, steps)
+        zip_path.parent.mkdir(exist_ok=True)
+        model.save(str(zip_path))
+        if normalized:
+            train_env.save(str(stats))
+        if save_replay_buffer and model.replay_buffer is not None:
+            model.save_replay_buffer(str(buffer))
+        saved = zip_path
+    model.save(str(out / "model.zip"))
+    if normalized:
+        train_env.save(str(out / "vecnormalize.pkl"))
+    buffer = out / "replay_buffer.pkl"
+    if save_replay_buffer and model.replay_buffer is not None:
+        if interrupted:
+            shutil.copy2(checkpoint_paths(out / "checkpoints", algo, steps)[2], buffer)
+        else:
+            model.save_replay_buffer(str(buffer))
+    elif buffer.exists():  # a buffer of an earlier segment is not this model's
+        buffer.unlink()
+    return saved
+
+
 def train_from_cli(algo: str, config=None, timesteps=None, seed=None, n_envs=None, out=None,
-                   resume=None, progress_bar=True) -> Path:
+                   resume=None, progress_bar=True, force: bool = False,
+                   save_replay_buffer: bool | None = None) -> Path:
+    """``prox-env train``: load the config (resuming: the run's own config.yaml unless
+    ``config`` is given), apply the overrides and train; returns the run directory."""
+    state = find_resume_state(algo, resume) if resume is not None else None
+    if config is None and state is not None:
+        config = resume_config_path(state)
     cfg = load_agent_config(config, algo=algo)
-    overrides = {k: v for k, v in (("n_timesteps", timesteps), ("seed", seed),
-                                   ("n_envs", n_envs)) if v is not None}
+    overrides = {k: v for k, v in (("seed", seed), ("n_envs", n_envs)) if v is not None}
+    if timesteps is not None and state is None:
+        overrides["n_timesteps"] = timesteps
     cfg = dataclasses.replace(cfg, **overrides)
-    out = Path(out or f"runs/{algo}_seed{cfg.seed}")
-    train(cfg, out, resume=resume, progress_bar=progress_bar)
-    return out
+    if out is None and state is None:
+        out = default_run_dir(algo)
+    elif out is None:
+        out = state.run_dir
+    train(cfg, out, resume=state,
+          timesteps=timesteps if state is not None else None, force=force,
+          save_replay_buffer=save_replay_buffer, progress_bar=progress_bar)
+    return Path(out)

@@ -9,10 +9,19 @@ from prox_env.agents.config import ALGOS
 
 
 def cmd_train(args) -> int:
-    from prox_env.agents.train import train_from_cli
-    out = train_from_cli(args.algo, config=args.config, timesteps=args.timesteps, seed=args.seed,
-                         n_envs=args.n_envs, out=args.out, resume=args.resume,
-                         progress_bar=not args.no_progress)
+    from prox_env.agents.train import TrainingInterrupted, train_from_cli
+
+    from . import EXIT_INTERRUPTED
+    try:
+        out = train_from_cli(args.algo, config=args.config, timesteps=args.timesteps,
+                             seed=args.seed, n_envs=args.n_envs, out=args.out,
+                             resume=args.resume, progress_bar=not args.no_progress,
+                             force=args.force, save_replay_buffer=args.save_replay_buffer)
+    except TrainingInterrupted as exc:
+        if args.debug:
+            raise
+        print(f"prox-env train: {exc}", file=sys.stderr)  # the state is saved: one line
+        return EXIT_INTERRUPTED
     print(f"trained {args.algo.upper()}; model, statistics and logs in {out}")
     return 0
 
@@ -80,16 +89,31 @@ def cmd_compare(args) -> int:
 
 def add_subcommands(add) -> None:
     """Add train / evaluate / compare; ``add(name, help=...)`` makes a subparser."""
+    from argparse import BooleanOptionalAction
+
     from . import positive_int
 
     train = add("train", help="train a PPO or SAC agent")
     train.add_argument("--algo", required=True, choices=ALGOS)
-    train.add_argument("--config", help="agent YAML (default: the packaged configs/agents/<algo>.yaml)")
-    train.add_argument("--timesteps", type=positive_int, help="override n_timesteps")
+    train.add_argument("--config", help="agent YAML (default: the packaged "
+                                        "configs/agents/<algo>.yaml; with --resume: the run's "
+                                        "config.yaml)")
+    train.add_argument("--timesteps", type=positive_int,
+                       help="override n_timesteps (with --resume: the steps to add; default "
+                            "the steps left to the config's n_timesteps)")
     train.add_argument("--seed", type=int, help="override the seed")
     train.add_argument("--n-envs", type=positive_int, help="override the number of parallel envs")
-    train.add_argument("--out", help="run directory (default runs/<algo>_seed<S>)")
-    train.add_argument("--resume", help="continue from a run directory or checkpoint .zip")
+    train.add_argument("--out", help="run directory, new or empty (default: a new runs/<algo>_<N>; "
+                                     "with --resume: the resumed run's directory)")
+    train.add_argument("--force", action="store_true",
+                       help="delete the contents of a non-empty --out first")
+    train.add_argument("--resume", metavar="DIR_OR_ZIP",
+                       help="continue a run: its directory (its newest checkpoint or model.zip) "
+                            "or a checkpoint .zip, with the statistics saved with it")
+    train.add_argument("--save-replay-buffer", action=BooleanOptionalAction,
+                       default=None,
+                       help="save SAC's replay buffer with the checkpoints and the model, so "
+                            "that a resume continues it (default: as the resumed run did)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(func=cmd_train)
 
