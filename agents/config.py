@@ -102,6 +102,15 @@ class AgentConfig:
     torch_threads: int = 1
     #: Seed of the run (envs, torch, numpy).
     seed: int = 0
+    #: Save an off-policy agent's replay buffer with every checkpoint (and on Ctrl-C), so
+    #: a resumed run continues with it; None: as the resumed run did (off at the start).
+    save_replay_buffer: bool | None = None
+
+    @property
+    def normalizes(self) -> bool:
+        """Whether training wraps the env in VecNormalize (``normalize`` is a mapping,
+        possibly empty for VecNormalize's defaults, as rl-zoo's ``normalize: true``)."""
+        return self.normalize not in (False, None)
 
     def __post_init__(self):
         if self.algo not in ALGOS:
@@ -117,6 +126,9 @@ class AgentConfig:
                 raise AgentConfigError(f"{key} must be an integer >= 1, got {value!r}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise AgentConfigError(f"seed must be an integer, got {self.seed!r}")
+        if self.save_replay_buffer not in (None, True, False):
+            raise AgentConfigError(f"save_replay_buffer must be true, false or null, "
+                                   f"got {self.save_replay_buffer!r}")
         for key in ("env_id", "eval_env_id", "policy"):
             if not isinstance(getattr(self, key), str) or not getattr(self, key):
                 raise AgentConfigError(f"{key} must be a non-empty string, "
@@ -136,14 +148,14 @@ class AgentConfig:
         """The configuration in the zoo format of this module (what ``config.yaml`` of a
         run holds; ``load_agent_config`` reads it back)."""
         section = {"n_timesteps": self.n_timesteps, "policy": self.policy, "n_envs": self.n_envs,
-                   "normalize": self.normalize if self.normalize else False,
+                   "normalize": self.normalize if self.normalizes else False,
                    "env_kwargs": self.env_kwargs}
         if self.policy_kwargs:
             section["policy_kwargs"] = format_policy_kwargs(self.policy_kwargs)
         section.update(self.hyperparams)
         own = {k: getattr(self, k) for k in ("algo", "vec_env", "eval_env_id", "eval_freq",
                                              "eval_episodes", "checkpoint_freq", "torch_threads",
-                                             "seed")}
+                                             "seed", "save_replay_buffer")}
         return {self.env_id: section, OWN_SECTION: own}
 
 

@@ -62,7 +62,7 @@ def make_eval_env(cfg: AgentConfig):
 
 def _normalize(venv, cfg: AgentConfig, training: bool):
     from stable_baselines3.common.vec_env import VecNormalize
-    if not cfg.normalize:
+    if not cfg.normalizes:
         return venv
     kwargs = dict(cfg.normalize)
     kwargs.setdefault("gamma", cfg.hyperparams.get("gamma", 0.99))  # discount of the returns

@@ -475,7 +475,7 @@ def train(cfg: AgentConfig, out_dir=None, *, resume=None, timesteps: int | None 
     state = resume if isinstance(resume, ResumeState) or resume is None \
         else find_resume_state(cfg.algo, resume)
     if state is not None:  # (envs.make_training_env normalises when cfg.normalize is truthy)
-        _check_normalisation(state, bool(cfg.normalize))
+        _check_normalisation(state, cfg.normalizes)
     out, continuing = prepare_out(cfg.algo, out_dir, force=force, state=state)
     start = state.steps if state is not None else 0
     if timesteps is None:
@@ -644,6 +644,8 @@ def train_from_cli(algo: str, config=None, timesteps=None, seed=None, n_envs=Non
         out = default_run_dir(algo)
     elif out is None:
         out = state.run_dir
+    if save_replay_buffer is None:
+        save_replay_buffer = cfg.save_replay_buffer
     train(cfg, out, resume=state,
           timesteps=timesteps if state is not None else None, force=force,
           save_replay_buffer=save_replay_buffer, progress_bar=progress_bar)

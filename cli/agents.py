@@ -7,6 +7,9 @@ import sys
 
 from prox_env.agents.config import ALGOS
 
+DEFAULT_EVALUATE_OUT = "results/evaluate"
+DEFAULT_COMPARE_OUT = "results/leaderboard"
+
 
 def cmd_train(args) -> int:
     from prox_env.agents.train import TrainingInterrupted, train_from_cli
@@ -49,16 +52,16 @@ def env_kwargs_from_args(args) -> dict:
 
 
 def cmd_evaluate(args) -> int:
-    from pathlib import Path
-
     from prox_env.agents.evaluate import evaluate, markdown_table, write_results
+    from prox_env.report import prepare_output_dir
+    out = prepare_output_dir(args.out or DEFAULT_EVALUATE_OUT, force=args.force,
+                             default=args.out is None)
     specs = args.policy or ["avftc"]
     plots = not (args.no_plots or args.json)
     if plots:  # a missing extra fails before any episode runs
         from prox_env.agents.plots import plot_box, plot_histories
     summaries, raw = evaluate(specs, env_id=args.env, episodes=args.episodes, seed=args.seed,
                               env_kwargs=env_kwargs_from_args(args), record=plots)
-    out = Path(args.out)
     write_results(out, {args.env: summaries})
     if plots:
         plot_histories(raw, out / "histories.png", title=f"{args.env}, seed {args.seed}")
@@ -76,13 +79,16 @@ def cmd_evaluate(args) -> int:
 
 def cmd_compare(args) -> int:
     from prox_env.agents.evaluate import LEADERBOARD, compare, markdown_table
-    sections = compare(args.out, episodes=args.episodes, seed=args.seed,
+    from prox_env.report import prepare_output_dir
+    out = prepare_output_dir(args.out or DEFAULT_COMPARE_OUT, force=args.force,
+                             default=args.out is None)
+    sections = compare(out, episodes=args.episodes, seed=args.seed,
                        policies=tuple(args.policy or LEADERBOARD), plots=not args.no_plots)
     print(markdown_table(sections["paper"], title="Paper case (ProxOpsPaper-v0)"))
     print()
     print(markdown_table(sections["randomised"],
                          title=f"Randomised (ProxOps-v0), {args.episodes} episodes, medians"))
-    print(f"\nresults.json, results.csv{'' if args.no_plots else ' and plots'} in {args.out}",
+    print(f"\nresults.json, results.csv{'' if args.no_plots else ' and plots'} in {out}",
           file=sys.stderr)
     return 0
 
@@ -133,8 +139,9 @@ def add_subcommands(add) -> None:
     ev.add_argument("--env-kwargs", metavar="JSON",
                     help="env keyword arguments as a JSON object, e.g. "
                          "'{\"randomization\": {\"inertia_factor\": [1.3, 1.6]}}'")
-    ev.add_argument("--out", default="results/evaluate",
-                    help="folder for results.json, results.csv and the plots")
+    ev.add_argument("--out", help="folder for results.json, results.csv and the plots "
+                                  f"(default {DEFAULT_EVALUATE_OUT}; taken: -2, -3, ...)")
+    ev.add_argument("--force", action="store_true", help="write over the results in --out")
     ev.add_argument("--json", action="store_true",
                     help="print one JSON object keyed by policy (no plots)")
     ev.add_argument("--no-plots", action="store_true", help="write no plots (no matplotlib needed)")
@@ -145,6 +152,8 @@ def add_subcommands(add) -> None:
     cmp_.add_argument("--seed", type=int, default=0)
     cmp_.add_argument("--policy", action="append",
                       help="policies to compare (repeatable; default: the whole leaderboard)")
-    cmp_.add_argument("--out", default="results/leaderboard")
+    cmp_.add_argument("--out", help=f"output folder (default {DEFAULT_COMPARE_OUT}; taken: "
+                                    f"-2, -3, ...)")
+    cmp_.add_argument("--force", action="store_true", help="write over the results in --out")
     cmp_.add_argument("--no-plots", action="store_true", help="write no plots")
     cmp_.set_defaults(func=cmd_compare)

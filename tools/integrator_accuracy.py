@@ -35,7 +35,7 @@ from scipy.integrate import solve_ivp
 from prox_env import dynamics, layout, reference
 from prox_env.config import load_scenario
 from prox_env.layout import FOLLOWER, LEADER, S_B, S_OMEGA, S_R
-from prox_env.model import initial_state, pack_params
+from prox_env.episode import episode_arrays
 
 H = 0.1  # s, integration step
 PERIOD = 1.0  # s, control period (u held)
@@ -157,8 +157,8 @@ def fast_run_feedback(policy, x0, p, h=H, period=PERIOD, tf=TF):
 
 def run_cases(extra=False):
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
-    x0 = initial_state(scenario)
+    p = episode_arrays(scenario)[1]
+    x0 = episode_arrays(scenario)[0]
     cases = dict(CASES)
     if extra:
         cases.update(EXTRA_CASES)
@@ -186,8 +186,8 @@ def run_cases(extra=False):
 # ------------------------------------------------------------------ cost
 def run_cost(repeats=7, steps=200_000):
     scenario = load_scenario("paper_tf600")
-    x0 = initial_state(scenario)
-    p = pack_params(scenario)
+    x0 = episode_arrays(scenario)[0]
+    p = episode_arrays(scenario)[1]
     u = np.zeros(6)
     dynamics.propagate(x0.copy(), 0.0, H, 1, u, p)
     times = []
@@ -248,8 +248,8 @@ def run_orbits(n_orbits=10.0, h=H, conservative=False, quiet=False):
     Returns the final state.
     """
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
-    x = initial_state(scenario)
+    p = episode_arrays(scenario)[1]
+    x = episode_arrays(scenario)[0]
     if conservative:
         p[layout.P_DIST_SCALE] = 0.0
         axis = np.array([0.3, -0.5, 0.81])
@@ -314,7 +314,7 @@ def run_orbits_convergence(n_orbits=10.0, conservative=False):
 # ------------------------------------------------------------------ free body
 def _free_params(J):
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
+    p = episode_arrays(scenario)[1]
     p[layout.P_MU] = 0.0  # no gravity, no gradient, no J2
     p[layout.P_DIST_SCALE] = 0.0
     for base, inv in ((layout.P_LEADER_J, layout.P_LEADER_JINV),
@@ -374,14 +374,14 @@ def run_rates(with_reference=(1.0, 2.0, 5.0)):
     the rates in
     ``with_reference``, by DOP853 (slow at high rates: the reference's R rotates)."""
     scenario = load_scenario("paper_tf600")
-    p = pack_params(scenario)
+    p = episode_arrays(scenario)[1]
     axis = np.array([0.3, -0.5, 0.81])
     axis /= np.linalg.norm(axis)
     control = CASES["zero control"]
     print(f"{'|Omega|':>8s} {'|Om|h':>6s} {'pos m (h/64)':>12s} {'att rad (h/64)':>14s} "
           f"{'pos m (DOP853)':>14s} {'att rad (DOP853)':>16s}")
     for w in (0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0):
-        x0 = initial_state(scenario)
+        x0 = episode_arrays(scenario)[0]
         x0[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3] = w * axis
         x = fast_run(control, x0, p)
         xq = fast_run(control, x0, p, h=H / 64)

@@ -36,3 +36,4 @@ prox_env:                            # prox-env train's own settings (rl-zoo ign
   checkpoint_freq: 400000
   torch_threads: 1
   seed: 0
+  save_replay_buffer: true           # a resumed SAC continues with its replay buffer
