@@ -7,7 +7,7 @@ PIP    := $(VENV)/bin/pip
 # torch is pinned to the CPU wheel: an unpinned torch pulls a multi-GB CUDA build.
 TORCH  := torch==2.13.0
 
-.PHONY: run test venv bench wheel-check clean
+.PHONY: run test venv bench fuzz wheel-check clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ test: venv
 
 bench: venv
 	$(VENV)/bin/prox-env bench
+
+# a large budget of the fuzzing the test suite runs small (tools/fuzz.py)
+fuzz: venv
+	$(VENV)/bin/python tools/fuzz.py --episodes 8000 --scenarios 2000
 
 # the pip route: build the wheel, install it outside the checkout, run the README's commands
 wheel-check: venv

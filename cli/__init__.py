@@ -87,7 +87,7 @@ def cmd_simulate(args) -> int:
         if out is not None:
             print(f"time histories written to {out}")
     tail = traj.saturation["saturated_to_end_s"]
-    if tail >= SATURATION_WARNING_FRACTION * scenario.integration.tf:
+    if traj.status == "time_limit" and tail >= SATURATION_WARNING_FRACTION * scenario.integration.tf:
         print(f"prox-env simulate: warning: the command saturated the actuators at every "
               f"control step of the last {tail:g} s (saturated {100 * traj.saturation['fraction']:.0f} % "
               f"of the run): {args.controller} cannot reach its sliding surface within the limits",

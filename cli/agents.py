@@ -8,6 +8,7 @@ import sys
 from prox_env.agents.config import ALGOS
 
 DEFAULT_EVALUATE_OUT = "results/evaluate"
+NON_FINITE = "non_finite"
 DEFAULT_COMPARE_OUT = "results/leaderboard"
 
 
@@ -74,6 +75,12 @@ def cmd_evaluate(args) -> int:
     else:
         print(markdown_table(summaries, title=f"{args.env}, {args.episodes} episode(s), "
                                               f"seeds {args.seed}..{args.seed + args.episodes - 1}"))
+    broken = {name: s["statuses"][NON_FINITE] for name, s in summaries.items()
+              if s["statuses"].get(NON_FINITE)}
+    if broken:
+        from . import RunFailed
+        raise RunFailed(f"episodes ended with a non-finite state: {broken} (results written "
+                        f"to {out})")
     return 0
 
 

@@ -87,15 +87,18 @@ _GT0: Bound = (">", 0.0)
 # Ranges where the code is valid (far beyond any spacecraft this benchmark models, and
 # well inside what float64, the integrator and the memory of one run can take). A value
 # outside its range is refused at load with the field and the range.
-#: Largest |mass| (kg) and |inertia entry| (kg·m^2) of either body.
-MAX_MASS_KG = 1e7
+#: Range of either body's mass (kg), largest |inertia entry| and smallest principal
+#: moment (kg·m^2): the disturbance torque (~1e-4 N·m) on a lighter body spins it
+#: beyond the validated rates within a step.
+MIN_MASS_KG, MAX_MASS_KG = 1e-3, 1e7
 MAX_INERTIA = 1e9
+MIN_PRINCIPAL_MOMENT = 1e-3
 #: Largest |position| (m) of the initial relative state and of the target.
 MAX_RELATIVE_POSITION_M = 1e6
 #: Largest |velocity| (m/s) of the initial relative state.
 MAX_RELATIVE_VELOCITY_MPS = 1e4
-#: Largest uncertainty factor of the true inertia or mass over the nominal one.
-MAX_UNCERTAINTY_FACTOR = 100.0
+#: Range of the uncertainty factors of the true inertia or mass over the nominal ones.
+MIN_UNCERTAINTY_FACTOR, MAX_UNCERTAINTY_FACTOR = 0.01, 100.0
 #: Bounds of the RK4 step (s) and of the number of steps one run may take: beyond them
 #: the arithmetic of t = k * dt loses the step (too small) or a run's histories exceed
 #: memory (too many steps; simulate records every control step).
@@ -194,9 +197,9 @@ class Leader(Section):
 
     def __post_init__(self) -> None:
         self._norm_sections()
-        self._norm("mass", real, (">", 0.0), ("<=", MAX_MASS_KG))
+        self._norm("mass", real, (">=", MIN_MASS_KG), ("<=", MAX_MASS_KG))
         self._norm("inertia", matrix3, (">=", -MAX_INERTIA), ("<=", MAX_INERTIA))
-        check_inertia(self._path("inertia"), self.inertia)
+        check_inertia(self._path("inertia"), self.inertia, "", MIN_PRINCIPAL_MOMENT)
         self._norm("attitude_rotvec", vector, 3, (">=", -100.0), ("<=", 100.0))
         self._norm("angular_velocity", optional_vector, 3, "auto")
 
@@ -218,19 +221,23 @@ class Follower(Section):
     mass_factor: float = 1.1
 
     def __post_init__(self) -> None:
-        self._norm("mass_nominal", real, (">", 0.0), ("<=", MAX_MASS_KG))
+        self._norm("mass_nominal", real, (">=", MIN_MASS_KG), ("<=", MAX_MASS_KG))
         self._norm("inertia_nominal", matrix3, (">=", -MAX_INERTIA), ("<=", MAX_INERTIA))
-        check_inertia(self._path("inertia_nominal"), self.inertia_nominal)
+        check_inertia(self._path("inertia_nominal"), self.inertia_nominal, "", MIN_PRINCIPAL_MOMENT)
         if is_sequence(self.inertia_factor):
-            self._norm("inertia_factor", matrix3, _GT0, ("<=", MAX_UNCERTAINTY_FACTOR))
+            self._norm("inertia_factor", matrix3, (">=", MIN_UNCERTAINTY_FACTOR),
+                       ("<=", MAX_UNCERTAINTY_FACTOR))
         else:
-            self._norm("inertia_factor", real, _GT0, ("<=", MAX_UNCERTAINTY_FACTOR))
+            self._norm("inertia_factor", real, (">=", MIN_UNCERTAINTY_FACTOR),
+                       ("<=", MAX_UNCERTAINTY_FACTOR))
         check_inertia(
             self._path("inertia_factor"),
             self.inertia_true,
             " (true inertia = inertia_factor * inertia_nominal)",
+            MIN_PRINCIPAL_MOMENT * MIN_UNCERTAINTY_FACTOR,
         )
-        self._norm("mass_factor", real, _GT0, ("<=", MAX_UNCERTAINTY_FACTOR))
+        self._norm("mass_factor", real, (">=", MIN_UNCERTAINTY_FACTOR),
+                   ("<=", MAX_UNCERTAINTY_FACTOR))
 
     @property
     def inertia_true(self) -> np.ndarray:
@@ -517,18 +524,21 @@ class _Loader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
+class _Dumper(yaml.SafeDumper):
+    """yaml.SafeDumper that knows :class:`_Loader`'s floats, so it quotes a string such
+    as "0e0" that the loader would otherwise read back as a number."""
+
+
+_FLOAT_PATTERN = re.compile(
         r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
             |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
             |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
             |[-+]?\.(?:inf|Inf|INF)
             |\.(?:nan|NaN|NAN))$""",
         re.X,
-    ),
-    list("-+0123456789."),
-)
+    )
+for _cls in (_Loader, _Dumper):
+    _cls.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_PATTERN, list("-+0123456789."))
 
 
 def safe_load_yaml(text: str) -> Any:
@@ -539,7 +549,7 @@ def safe_load_yaml(text: str) -> Any:
 
 def dump_scenario(scenario: Scenario, path: str | os.PathLike[str] | None = None) -> str:
     """YAML text of ``scenario.to_dict()``; also written to ``path`` when given."""
-    text = yaml.safe_dump(scenario.to_dict(), sort_keys=False, default_flow_style=None)
+    text = yaml.dump(scenario.to_dict(), Dumper=_Dumper, sort_keys=False, default_flow_style=None)
     if path is not None:
         Path(path).write_text(text, encoding="utf-8")
     return text

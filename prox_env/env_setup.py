@@ -238,6 +238,11 @@ def check_reset_position(setup: EnvSetup, conditions: EpisodeConditions) -> None
     if not setup.keep_out_radius < d < setup.max_range:
         raise ValueError(f"options['position'] = {list(conditions.position)} is {d:g} m from the "
                          f"leader: must be in ({setup.keep_out_radius:g}, {setup.max_range:g}) m")
+    s = setup.scenario
+    if d >= s.leader.orbit.initial_radius - s.constants.r_earth:
+        raise ValueError(f"options['position'] = {list(conditions.position)} could put the "
+                         f"follower inside the Earth (the leader is "
+                         f"{s.leader.orbit.initial_radius:g} m from its centre)")
 
 
 def make_spaces() -> tuple[spaces.Box, spaces.Box]:

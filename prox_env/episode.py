@@ -54,7 +54,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .config import (MAX_RELATIVE_POSITION_M, MAX_RELATIVE_VELOCITY_MPS, MAX_UNCERTAINTY_FACTOR,
-                     Scenario)
+                     MIN_UNCERTAINTY_FACTOR, Scenario)
 from .model import initial_state, pack_params, relative_attitude
 from .validation import ConfigError, Section, integer, interval, real, vector, inertia_violation
 
@@ -98,10 +98,7 @@ class RandomizationRanges(Section):
             self._norm(name, real, (">=", 0.0), ("<=", top))
         self._norm("attitude_angle_deg", interval, 0.0, 180.0)
         for name in ("inertia_factor", "mass_factor"):
-            self._norm(name, interval, -math.inf, MAX_UNCERTAINTY_FACTOR)
-            lo, hi = getattr(self, name)
-            if lo <= 0.0:
-                raise ConfigError(f"{self._path(name)} must be > 0, got ({lo:g}, {hi:g})")
+            self._norm(name, interval, MIN_UNCERTAINTY_FACTOR, MAX_UNCERTAINTY_FACTOR)
         self._norm("disturbance_phase_s", interval, -1e9, 1e9)
         self._norm("max_inertia_draws", integer, 1, 10_000)
 

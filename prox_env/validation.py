@@ -157,11 +157,12 @@ def matrix3(path: str, value: Any, *bounds: Bound) -> tuple[tuple[float, ...], .
     return tuple(vector(f"{path}[{i}]", row, 3, *bounds) for i, row in enumerate(value))
 
 
-def inertia_violation(J: np.ndarray) -> str | None:
+def inertia_violation(J: np.ndarray, min_moment: float = 0.0) -> str | None:
     """Why the 3x3 matrix ``J`` is not a physical inertia, or None when it is one:
-    symmetric, positive definite, principal moments obeying the triangle inequality
-    (the largest <= the sum of the other two, within 1e-12 relative). The one check of
-    every inertia: scenario fields and randomised episode draws."""
+    symmetric, positive definite (every principal moment > ``min_moment``), principal
+    moments obeying the triangle inequality (the largest <= the sum of the other two,
+    within 1e-12 relative). The one check of every inertia: scenario fields and
+    randomised episode draws."""
     J = np.asarray(J, dtype=float)
     scale = float(np.max(np.abs(J)))
     if not np.allclose(J, J.T, rtol=0.0, atol=1e-12 * scale):
@@ -170,15 +171,18 @@ def inertia_violation(J: np.ndarray) -> str | None:
     if not eig[0] > 0.0:
         return (f"must be positive definite (all principal moments > 0), got principal "
                 f"moments {eig.tolist()}")
+    if not eig[0] >= min_moment:
+        return (f"must have every principal moment >= {min_moment:g} kg·m^2, got principal "
+                f"moments {eig.tolist()}")
     if not eig[2] <= (eig[0] + eig[1]) * (1.0 + 1e-12):
         return (f"violates the triangle inequality of principal moments (each must be <= "
                 f"the sum of the other two), got principal moments {eig.tolist()}")
     return None
 
 
-def check_inertia(path: str, matrix: Any, what: str = "") -> None:
+def check_inertia(path: str, matrix: Any, what: str = "", min_moment: float = 0.0) -> None:
     """:func:`inertia_violation` as a ConfigError naming ``path`` (and ``what``)."""
-    problem = inertia_violation(np.asarray(matrix, dtype=float))
+    problem = inertia_violation(np.asarray(matrix, dtype=float), min_moment)
     if problem is not None:
         raise ConfigError(f"{path}{what} {problem}")
 

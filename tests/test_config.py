@@ -185,7 +185,7 @@ def test_error_names_source_file(tmp_path):
     d["follower"]["mass_nominal"] = -1.0
     p = tmp_path / "bad.yaml"
     p.write_text(yaml.safe_dump(d))
-    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \(0, 1e\+07\]") as info:
+    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \[0.001, 1e\+07\]") as info:
         load_scenario(p)
     assert "bad.yaml" in str(info.value)
     p.write_text("- just\n- a list\n")
@@ -253,9 +253,9 @@ def test_normalisation_and_replace():
     assert isinstance(s.follower.inertia_factor, tuple)
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.name = "x"  # type: ignore[misc]
-    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \(0, 1e\+07\]"):
+    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \[0.001, 1e\+07\]"):
         dataclasses.replace(s.follower, mass_nominal=-1.0)
-    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \(0, 1e\+07\]"):
+    with pytest.raises(ConfigError, match=r"follower.mass_nominal must be in \[0.001, 1e\+07\]"):
         Follower(mass_nominal=0.0)
     with pytest.raises(ConfigError, match="leader.orbit"):
         dataclasses.replace(s, leader=dataclasses.replace(s.leader, orbit=dataclasses.replace(s.leader.orbit, e=0.9)))
@@ -354,15 +354,15 @@ _SIX = [0.016] * 6
 
 INVALID = [
     # masses
-    ("follower.mass_nominal", -1.0, "follower.mass_nominal must be in (0, 1e+07], got -1.0"),
-    ("follower.mass_nominal", 0, "follower.mass_nominal must be in (0, 1e+07], got 0.0"),
+    ("follower.mass_nominal", -1.0, "follower.mass_nominal must be in [0.001, 1e+07], got -1.0"),
+    ("follower.mass_nominal", 0, "follower.mass_nominal must be in [0.001, 1e+07], got 0.0"),
     ("follower.mass_nominal", float("nan"), "follower.mass_nominal must be finite"),
     ("follower.mass_nominal", float("inf"), "follower.mass_nominal must be finite"),
     ("follower.mass_nominal", "heavy", "follower.mass_nominal must be a number"),
     ("follower.mass_nominal", True, "follower.mass_nominal must be a number"),
     ("follower.mass_nominal", None, "follower.mass_nominal must be a number"),
-    ("follower.mass_factor", 0.0, "follower.mass_factor must be in (0, 100]"),
-    ("leader.mass", -60.7, "leader.mass must be in (0, 1e+07]"),
+    ("follower.mass_factor", 0.0, "follower.mass_factor must be in [0.01, 100]"),
+    ("leader.mass", -60.7, "leader.mass must be in [0.001, 1e+07]"),
     ("leader.mass", float("nan"), "leader.mass must be finite"),
     # inertia: shape, symmetry, positive definite, triangle inequality
     ("follower.inertia_nominal", [[1.0, 0.0], [0.0, 1.0]], "follower.inertia_nominal must be a 3x3 matrix"),
@@ -372,8 +372,8 @@ INVALID = [
     ("follower.inertia_nominal", _NOT_PD, "follower.inertia_nominal must be positive definite"),
     ("follower.inertia_nominal", _TRIANGLE, "follower.inertia_nominal violates the triangle inequality"),
     ("follower.inertia_factor", [[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 3.0]], "triangle inequality"),
-    ("follower.inertia_factor", -1.3, "follower.inertia_factor must be in (0, 100]"),
-    ("follower.inertia_factor", [[1.3, 1, 1], [1, 0.0, 1], [1, 1, 1]], "follower.inertia_factor[1][1] must be in (0, 100]"),
+    ("follower.inertia_factor", -1.3, "follower.inertia_factor must be in [0.01, 100]"),
+    ("follower.inertia_factor", [[1.3, 1, 1], [1, 0.0, 1], [1, 1, 1]], "follower.inertia_factor[1][1] must be in [0.01, 100]"),
     ("follower.inertia_factor", "big", "follower.inertia_factor must be a number"),
     ("leader.inertia", _ASYM, "leader.inertia must be symmetric"),
     ("leader.inertia", _NOT_PD, "leader.inertia must be positive definite"),

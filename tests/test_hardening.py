@@ -223,16 +223,25 @@ def _writable(folder):
         return False
 
 
-def test_non_finite_run_is_strict_json_and_exits_1(capsys):
-    argv = ["simulate", "--controller", "random", "--json",
-            "--set", "follower.inertia_nominal=[[1e-6,0,0],[0,1e-6,0],[0,0,1e-6]]"]
-    code = main(argv)
+def test_non_finite_run_is_strict_json_and_exits_1(capsys, monkeypatch):
+    # no accepted scenario goes non-finite (the fuzz test below); inject the fault
+    import prox_env.sim as sim
+    real = sim.propagate
+
+    def faulty(x, t0, *args):
+        real(x, t0, *args)
+        if t0 >= 2.0:
+            x[30] = np.nan  # a follower rate
+    monkeypatch.setattr(sim, "propagate", faulty)
+    code = main(["simulate", "--controller", "avftc", "--json", "--set", "tf=10",
+                 "--set", "controllers.gamma_schedule.mode=fixed"])
     out, err = capsys.readouterr()
     assert code == 1
-    report = json.loads(out)  # strict: NaN would not parse with allow_nan off below
-    json.dumps(report, allow_nan=False)
-    assert report["status"] != "time_limit"
-    assert "status" in err and len(err.strip().splitlines()) == 1
+    report = json.loads(out)
+    json.dumps(report, allow_nan=False)  # strict JSON: no NaN anywhere
+    assert report["status"] == "non_finite"
+    assert "non_finite" in err and len(err.strip().splitlines()) == 1
+    assert "adaptive" not in err  # the plant failed, not the adaptive law
 
 
 def test_wrong_algorithm_for_a_model_is_named(capsys, tmp_path):
@@ -277,3 +286,22 @@ def test_tsmc_saturating_to_the_end_is_reported(capsys):
     report = json.loads(out)
     assert report["saturated_to_end_s"] >= 54.0 and report["saturated_fraction"] > 0.9
     assert "saturated the actuators at every control step" in err
+
+
+def test_empty_agent_config_and_duplicate_keys_are_refused(tmp_path):
+    from prox_env.agents.config import AgentConfigError, load_agent_config
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("# nothing\n")
+    with pytest.raises(AgentConfigError, match="empty"):
+        load_agent_config(empty)
+    dup = tmp_path / "dup.yaml"
+    dup.write_text("prox_env/ProxOps-v0: {n_timesteps: 10, n_timesteps: 20}\n"
+                   "prox_env: {algo: ppo}\n")
+    with pytest.raises(AgentConfigError, match="duplicate key 'n_timesteps'"):
+        load_agent_config(dup)
+
+
+def test_a_pinned_start_inside_the_earth_is_refused():
+    env = ProxOpsEnv(max_range=1e8)
+    with pytest.raises(ValueError, match="inside the Earth"):
+        env.reset(options={"position": [3e7, 0.0, 0.0]})

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from prox_env import lie
@@ -138,6 +138,7 @@ scenario_overrides = st.fixed_dictionaries({}, optional={
 @settings(max_examples=100, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(overrides=scenario_overrides)
+@example(overrides={"name": "0e0"})  # found by hypothesis: dumped unquoted, read back as 0.0
 def test_scenario_load_dump_load_round_trip(tmp_path_factory, overrides):
     s = load_scenario("paper_tf600", overrides)
     assert scenario_from_dict(s.to_dict()) == s
