@@ -24,21 +24,17 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
-from prox_env import lie
 from prox_env.config import Scenario
-from prox_env.validation import Section, choice, positive, real, vector
 from prox_env.control import ControllerDiverged
+from prox_env.laws import (BOUNDARY_CORLESS_LEITMANN, BOUNDARY_LITERAL, REGRESSOR_PSI,
+                           REGRESSOR_XI, avftc_law, robust_term)  # noqa: F401 (re-exported)
 from prox_env.relative import ControlSnapshot
+from prox_env.validation import Section, choice, real, vector
 
 from .settings import scheduled_gains
-from .sliding import MAX_GAIN, R_RANGE, Vec6, sliding_variable
+from .sliding import MAX_GAIN, R_RANGE, Vec6
 
-BOUNDARY_CORLESS_LEITMANN = 0  # switch on gamma ||s|| vs eps, inner branch gamma^2 s / eps
-BOUNDARY_LITERAL = 1  # switch on ||s|| vs eps as printed, inner branch gamma s / eps
-REGRESSOR_XI = 0  # Eq. 55a-b as printed: ||xi_tilde_j||
-REGRESSOR_PSI = 1  # the proof's (Eq. 58) ||psi_j||
 BOUNDARY_CODES = {"corless_leitmann": BOUNDARY_CORLESS_LEITMANN, "literal": BOUNDARY_LITERAL}
 REGRESSOR_CODES = {"xi": REGRESSOR_XI, "psi": REGRESSOR_PSI}
 #: The u_s switching laws of Eq. 64 [D5] (``AVFTCGains.boundary_layer``).
@@ -97,42 +93,6 @@ class AVFTCGains(Section):
             self._norm(name, real, (">", 0.0), ("<=", 1e300 if name == "estimate_limit" else MAX_GAIN))
         self._norm("boundary_layer", choice, BOUNDARY_LAYERS)
         self._norm("adaptation_regressor", choice, ADAPTATION_REGRESSORS)
-
-
-@njit(cache=True)
-def robust_term(s_j, gamma_j, epsilon, boundary):
-    """u_s for one half (rotational or translational) of the sliding variable (Eq. 64)."""
-    n = lie.norm(s_j)
-    if boundary == BOUNDARY_CORLESS_LEITMANN:
-        if gamma_j * n > epsilon:
-            return gamma_j * s_j / n
-        return gamma_j * gamma_j * s_j / epsilon
-    if n > epsilon:
-        return gamma_j * s_j / n
-    return gamma_j * s_j / epsilon
-
-
-@njit(cache=True)
-def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, boundary, regressor):
-    """Eq. 53-55. ``est = [k1, k2, c1, c2]``. Returns (u_c, est_dot, s)."""
-    s = sliding_variable(eta, xi_rel, gamma, r)
-    k1, k2, c1, c2 = est[0], est[1], est[2], est[3]
-    psi_tau = np.concatenate((gamma[:3] * eta[:3], xi_rel[:3]))
-    psi_phi = np.concatenate((gamma[3:] * eta[3:], xi_rel[3:]))
-    n_psi_tau, n_psi_phi = lie.norm(psi_tau), lie.norm(psi_phi)
-    s_tau, s_phi = s[:3], s[3:]
-    u_s = np.concatenate((robust_term(s_tau, rho * c1 * k1 * n_psi_tau, epsilon, boundary),
-                          robust_term(s_phi, rho * c2 * k2 * n_psi_phi, epsilon, boundary)))
-    u = -p * s - l * lie.sig(s, r) - u_s
-    n_s_tau, n_s_phi = lie.norm(s_tau), lie.norm(s_phi)
-    if regressor == REGRESSOR_XI:
-        reg_tau, reg_phi = lie.norm(xi_rel[:3]), lie.norm(xi_rel[3:])
-    else:
-        reg_tau, reg_phi = n_psi_tau, n_psi_phi
-    est_dot = np.array([rho1 * n_s_tau * reg_tau, rho2 * n_s_phi * reg_phi,
-                        rho * c1 ** 3 * k1 * n_s_tau * n_psi_tau,
-                        rho * c2 ** 3 * k2 * n_s_phi * n_psi_phi])
-    return u, est_dot, s
 
 
 class AVFTC:

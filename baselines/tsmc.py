@@ -17,16 +17,14 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
-from prox_env import lie
 from prox_env.config import Constants, Scenario
-from prox_env.validation import Section, positive, real, vector
-from prox_env.dynamics import gravity_inputs
-from prox_env.relative import ControlSnapshot, inverse_relative_adjoint
+from prox_env.laws import tsmc_law
+from prox_env.relative import ControlSnapshot
+from prox_env.validation import Section, real, vector
 
-from .sliding import MAX_GAIN, R_RANGE, Vec6, sliding_variable, terminal_gain
 from .settings import scheduled_gains
+from .sliding import MAX_GAIN, R_RANGE, Vec6
 
 
 @dataclass(frozen=True)
@@ -53,26 +51,6 @@ class TSMCGains(Section):
         self._norm("k_h", vector, 6, (">", 0.0), ("<=", MAX_GAIN))
         self._norm("epsilon", real, (">", 0.0), ("<=", MAX_GAIN))
         self._norm("delta", real, (">", 0.0), ("<", 1.0))
-
-
-@njit(cache=True)
-def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, gg_on, j2_on,
-             gamma, r, k_h, epsilon, delta):
-    """Eq. 37. ``J`` (3,3) and ``m`` are the nominal model. Returns (u_c, s)."""
-    s = sliding_variable(eta, xi_rel, gamma, r)
-    u_g = np.array(gravity_inputs(R.ravel(), b[0], b[1], b[2], J.ravel(), m, mu, j2, r_earth,
-                                  gg_on, j2_on))
-    omega, nu = xi[:3], xi[3:]
-    rigid = np.empty(6)  # ad*_xi I xi, evaluated as [(J Omega) x Omega; m nu x Omega]
-    rigid[:3] = np.cross(lie.mat_vec(J, omega), omega)
-    rigid[3:] = m * np.cross(nu, omega)
-    Ad_inv = inverse_relative_adjoint(Q, X)
-    accel = (lie.mat_vec(lie.ad(xi), lie.mat_vec(Ad_inv, xi0)) - lie.mat_vec(Ad_inv, xi0_dot)
-             + terminal_gain(eta, gamma, r, delta) * lie.mat_vec(lie.G(eta), xi_rel))
-    inertia_accel = np.empty(6)  # I (...), I = diag(J, m I3)
-    inertia_accel[:3] = lie.mat_vec(J, accel[:3])
-    inertia_accel[3:] = m * accel[3:]
-    return -(u_g + rigid + inertia_accel + k_h * lie.sat(s, epsilon)), s
 
 
 class TSMC:

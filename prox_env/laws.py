@@ -1,0 +1,206 @@
+"""The compiled sliding-mode control laws (docs/model.md §5): TSMC (Eq. 37) and AVFTC
+(Eq. 53-55, 64), as pure functions of arrays.
+
+Two callers use them: the readable controllers of :mod:`prox_env.baselines` (a Python
+object per controller: gains, schedule, adaptive estimates, diagnostics), and the
+compiled step of :mod:`prox_env.kernel`, which runs a law for every row of the vector
+env in the same call as the dynamics (the fast path of campaigns, and the base law of
+the residual env). For the kernel a law is a code (``LAW_*``), a flat parameter vector
+(``AV_*`` / ``TS_*`` offsets, packed by the baselines from their gains) and a state
+vector (AVFTC's adaptive estimates); :func:`law_command` evaluates it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import lie
+from .dynamics import follower_acceleration, gravity_inputs
+from .layout import FOLLOWER, LEADER, S_B, S_R
+from .relative import body_twist, inverse_relative_adjoint, relative_pose, tracking_error, relative_twist
+
+BOUNDARY_CORLESS_LEITMANN = 0  # switch on gamma ||s|| vs eps, inner branch gamma^2 s / eps
+BOUNDARY_LITERAL = 1  # switch on ||s|| vs eps as printed, inner branch gamma s / eps
+REGRESSOR_XI = 0  # Eq. 55a-b as printed: ||xi_tilde_j||
+REGRESSOR_PSI = 1  # the proof's (Eq. 58) ||psi_j||
+
+# --- the laws the kernel knows ---------------------------------------------------------
+LAW_NONE = 0
+LAW_AVFTC = 1
+LAW_TSMC = 2
+#: name -> code of the laws the kernel can run.
+LAW_CODES = {"avftc": LAW_AVFTC, "tsmc": LAW_TSMC}
+
+# AVFTC parameter vector (``AV_*`` offsets)
+AV_GAMMA, AV_P, AV_L = 0, 6, 12  # 6 each, Gamma scheduled
+AV_R, AV_RHO, AV_RHO1, AV_RHO2, AV_EPS = 18, 19, 20, 21, 22
+AV_BOUNDARY, AV_REGRESSOR, AV_LIMIT, AV_PERIOD = 23, 24, 25, 26
+AV_SIZE = 27
+AV_STATE_SIZE = 4  # the estimates k1, k2, c1, c2
+# TSMC parameter vector (``TS_*`` offsets): gains and the NOMINAL model
+TS_GAMMA, TS_KH = 0, 6  # 6 each
+TS_R, TS_EPS, TS_DELTA = 12, 13, 14
+TS_J, TS_M = 15, 24  # nominal inertia (9, row-major) and mass
+TS_MU, TS_J2, TS_RE, TS_GG_ON, TS_J2_ON = 25, 26, 27, 28, 29
+TS_SIZE = 30
+#: Room for the parameters of any law in the kernel configuration vector.
+LAW_PARAMS_SIZE = max(AV_SIZE, TS_SIZE)
+#: Room for the state of any law in the per-episode accumulator.
+LAW_STATE_SIZE = AV_STATE_SIZE
+
+LAW_OK = 0
+LAW_DIVERGED = 1  # an adaptive estimate became non-finite or exceeded its limit
+
+
+@njit(cache=True)
+def sliding_variable(eta_tilde, xi_rel, gamma, r):
+    """s = xi_rel + Gamma sig(eta_tilde)^r,  Gamma = diag(gamma), 0 < r < 1  (Eq. 35)."""
+    return xi_rel + gamma * lie.sig(eta_tilde, r)
+
+
+@njit(cache=True)
+def terminal_gain(eta_tilde, gamma, r, delta):
+    """K = diag(gamma_i r |eta_i|^(r-1)), the Jacobian of Gamma sig(eta)^r (Eq. 37).
+
+    |eta_i|^(r-1) is singular at eta_i = 0; it is evaluated at max(|eta_i|, delta) [D4].
+    """
+    k = np.empty(6)
+    for i in range(6):
+        k[i] = gamma[i] * r * max(abs(eta_tilde[i]), delta) ** (r - 1.0)
+    return k
+
+
+@njit(cache=True)
+def robust_term(s_j, gamma_j, epsilon, boundary):
+    """u_s for one half (rotational or translational) of the sliding variable (Eq. 64)."""
+    n = lie.norm(s_j)
+    if boundary == BOUNDARY_CORLESS_LEITMANN:
+        if gamma_j * n > epsilon:
+            return gamma_j * s_j / n
+        return gamma_j * gamma_j * s_j / epsilon
+    if n > epsilon:
+        return gamma_j * s_j / n
+    return gamma_j * s_j / epsilon
+
+
+@njit(cache=True)
+def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, boundary, regressor):
+    """Eq. 53-55. ``est = [k1, k2, c1, c2]``. Returns (u_c, est_dot, s)."""
+    s = sliding_variable(eta, xi_rel, gamma, r)
+    k1, k2, c1, c2 = est[0], est[1], est[2], est[3]
+    psi_tau = np.concatenate((gamma[:3] * eta[:3], xi_rel[:3]))
+    psi_phi = np.concatenate((gamma[3:] * eta[3:], xi_rel[3:]))
+    n_psi_tau, n_psi_phi = lie.norm(psi_tau), lie.norm(psi_phi)
+    s_tau, s_phi = s[:3], s[3:]
+    u_s = np.concatenate((robust_term(s_tau, rho * c1 * k1 * n_psi_tau, epsilon, boundary),
+                          robust_term(s_phi, rho * c2 * k2 * n_psi_phi, epsilon, boundary)))
+    u = -p * s - l * lie.sig(s, r) - u_s
+    n_s_tau, n_s_phi = lie.norm(s_tau), lie.norm(s_phi)
+    if regressor == REGRESSOR_XI:
+        reg_tau, reg_phi = lie.norm(xi_rel[:3]), lie.norm(xi_rel[3:])
+    else:
+        reg_tau, reg_phi = n_psi_tau, n_psi_phi
+    est_dot = np.array([rho1 * n_s_tau * reg_tau, rho2 * n_s_phi * reg_phi,
+                        rho * c1 ** 3 * k1 * n_s_tau * n_psi_tau,
+                        rho * c2 ** 3 * k2 * n_s_phi * n_psi_phi])
+    return u, est_dot, s
+
+
+@njit(cache=True)
+def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, boundary, regressor):
+    """Eq. 53-55. ``est = [k1, k2, c1, c2]``. Returns (u_c, est_dot, s)."""
+    s = sliding_variable(eta, xi_rel, gamma, r)
+    k1, k2, c1, c2 = est[0], est[1], est[2], est[3]
+    psi_tau = np.concatenate((gamma[:3] * eta[:3], xi_rel[:3]))
+    psi_phi = np.concatenate((gamma[3:] * eta[3:], xi_rel[3:]))
+    n_psi_tau, n_psi_phi = lie.norm(psi_tau), lie.norm(psi_phi)
+    s_tau, s_phi = s[:3], s[3:]
+    u_s = np.concatenate((robust_term(s_tau, rho * c1 * k1 * n_psi_tau, epsilon, boundary),
+                          robust_term(s_phi, rho * c2 * k2 * n_psi_phi, epsilon, boundary)))
+    u = -p * s - l * lie.sig(s, r) - u_s
+    n_s_tau, n_s_phi = lie.norm(s_tau), lie.norm(s_phi)
+    if regressor == REGRESSOR_XI:
+        reg_tau, reg_phi = lie.norm(xi_rel[:3]), lie.norm(xi_rel[3:])
+    else:
+        reg_tau, reg_phi = n_psi_tau, n_psi_phi
+    est_dot = np.array([rho1 * n_s_tau * reg_tau, rho2 * n_s_phi * reg_phi,
+                        rho * c1 ** 3 * k1 * n_s_tau * n_psi_tau,
+                        rho * c2 ** 3 * k2 * n_s_phi * n_psi_phi])
+    return u, est_dot, s
+
+
+@njit(cache=True)
+def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, gg_on, j2_on,
+             gamma, r, k_h, epsilon, delta):
+    """Eq. 37. ``J`` (3,3) and ``m`` are the nominal model. Returns (u_c, s)."""
+    s = sliding_variable(eta, xi_rel, gamma, r)
+    u_g = np.array(gravity_inputs(R.ravel(), b[0], b[1], b[2], J.ravel(), m, mu, j2, r_earth,
+                                  gg_on, j2_on))
+    omega, nu = xi[:3], xi[3:]
+    rigid = np.empty(6)  # ad*_xi I xi, evaluated as [(J Omega) x Omega; m nu x Omega]
+    rigid[:3] = np.cross(lie.mat_vec(J, omega), omega)
+    rigid[3:] = m * np.cross(nu, omega)
+    Ad_inv = inverse_relative_adjoint(Q, X)
+    accel = (lie.mat_vec(lie.ad(xi), lie.mat_vec(Ad_inv, xi0)) - lie.mat_vec(Ad_inv, xi0_dot)
+             + terminal_gain(eta, gamma, r, delta) * lie.mat_vec(lie.G(eta), xi_rel))
+    inertia_accel = np.empty(6)  # I (...), I = diag(J, m I3)
+    inertia_accel[:3] = lie.mat_vec(J, accel[:3])
+    inertia_accel[3:] = m * accel[3:]
+    return -(u_g + rigid + inertia_accel + k_h * lie.sat(s, epsilon)), s
+
+
+@njit(cache=True)
+def avftc_step(eta, xi_rel, params, state, u_out):
+    """AVFTC's command into ``u_out`` (6,) and its estimates advanced by forward Euler
+    over one control period [D7], in place in ``state`` (4,). Returns LAW_OK, or
+    LAW_DIVERGED (``state`` untouched) when an estimate escapes."""
+    u, est_dot, _ = avftc_law(eta, xi_rel, state, params[AV_GAMMA:AV_GAMMA + 6],
+                              params[AV_P:AV_P + 6], params[AV_L:AV_L + 6], params[AV_R],
+                              params[AV_RHO], params[AV_RHO1], params[AV_RHO2],
+                              params[AV_EPS], int(params[AV_BOUNDARY]),
+                              int(params[AV_REGRESSOR]))
+    new = state + params[AV_PERIOD] * est_dot
+    for i in range(AV_STATE_SIZE):
+        if not (math.isfinite(new[i]) and abs(new[i]) <= params[AV_LIMIT]):
+            return LAW_DIVERGED
+    for i in range(AV_STATE_SIZE):
+        state[i] = new[i]
+    for i in range(6):
+        u_out[i] = u[i]
+    return LAW_OK
+
+
+@njit(cache=True)
+def tsmc_step(x, t, eta, xi_rel, params, p, u_out):
+    """TSMC's command into ``u_out`` (6,) from the two-body state ``x`` at time t (the
+    snapshot quantities of :func:`prox_env.relative.control_snapshot`)."""
+    Q, X = relative_pose(x)
+    R = x[FOLLOWER + S_R:FOLLOWER + S_R + 9].copy().reshape(3, 3)
+    b = x[FOLLOWER + S_B:FOLLOWER + S_B + 3].copy()
+    xi = body_twist(x, FOLLOWER)
+    xi0 = body_twist(x, LEADER)
+    xi0_dot, _ = follower_acceleration(x, t, np.zeros(6), p)
+    J = params[TS_J:TS_J + 9].copy().reshape(3, 3)
+    u, _ = tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, params[TS_M], params[TS_MU],
+                    params[TS_J2], params[TS_RE], params[TS_GG_ON] != 0.0,
+                    params[TS_J2_ON] != 0.0, params[TS_GAMMA:TS_GAMMA + 6], params[TS_R],
+                    params[TS_KH:TS_KH + 6], params[TS_EPS], params[TS_DELTA])
+    for i in range(6):
+        u_out[i] = u[i]
+    return LAW_OK
+
+
+@njit(cache=True)
+def law_command(code, x, t, eta, xi_rel, params, state, p, u_out):
+    """The command of law ``code`` (``LAW_*``) into ``u_out``; returns LAW_OK or
+    LAW_DIVERGED. ``LAW_NONE`` commands zero."""
+    if code == LAW_AVFTC:
+        return avftc_step(eta, xi_rel, params, state, u_out)
+    if code == LAW_TSMC:
+        return tsmc_step(x, t, eta, xi_rel, params, p, u_out)
+    for i in range(6):
+        u_out[i] = 0.0
+    return LAW_OK
