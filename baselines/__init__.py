@@ -19,6 +19,7 @@ from .avftc import AVFTC, AVFTCGains
 from .registry import (ControllerEntry, check_scenario, controller_entry, controller_names,
                        make_controller, register_controller, resolved_scenario_dict,
                        resolved_settings)
+from .kernel_laws import KERNEL_LAWS, kernel_law
 from .schedule import GammaSchedule
 from .sliding import sliding_variable
 from .trivial import RandomController, ZeroController
@@ -27,4 +28,4 @@ from .tsmc import TSMC, TSMCGains
 __all__ = ["AVFTC", "AVFTCGains", "TSMC", "TSMCGains", "GammaSchedule", "RandomController",
            "ZeroController", "ControllerEntry", "register_controller", "controller_names",
            "controller_entry", "make_controller", "check_scenario", "resolved_settings",
-           "resolved_scenario_dict", "sliding_variable"]
+           "resolved_scenario_dict", "sliding_variable", "kernel_law", "KERNEL_LAWS"]

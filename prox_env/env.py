@@ -152,13 +152,13 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.setup = make_setup(EnvOptions.from_kwargs(options))
         self.render_mode = render_mode
-        self.observation_space, self.action_space = make_spaces()
+        self.observation_space, self.action_space = make_spaces(self.setup.options.obs_extra)
         self._cfg = self.setup.cfg
         self._n_ctrl = self.setup.n_control_steps
         self._x = np.zeros(STATE_SIZE)
         self._p = np.zeros(0)
         self._acc = np.zeros(ACC_SIZE)
-        self._obs = np.zeros(OBS_SIZE, dtype=np.float32)
+        self._obs = np.zeros(OBS_SIZE + self.setup.options.obs_extra, dtype=np.float32)
         self._out = np.zeros(OUT_SIZE)
         self._k = 0
         self._t = 0.0
@@ -258,7 +258,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
         self._k = 0
         self._t = 0.0
         self._status = STATUS_RUNNING
-        start_record(self._x, self._cfg, self._obs, self._out, self._acc)
+        start_record(self._x, self._p, self._cfg, self._obs, self._out, self._acc)
         if self.render_mode is not None:
             self._trail = [relative_pose(self._x)[1]]
         return self._obs.copy(), reset_info(self._out)

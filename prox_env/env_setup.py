@@ -19,6 +19,7 @@ together with a different ``scenario_overrides`` value for the same field is ref
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -30,13 +31,17 @@ from gymnasium import spaces
 from .actuators import wrench_limits
 from .config import Scenario, apply_overrides, explicit_paths, load_scenario, parse_overrides
 from .episode import EpisodeConditions, RandomizationRanges
-from .kernel import (C_DT, C_KEEP_OUT, C_LIMITS, C_MAX_RANGE, C_N_CTRL, C_N_SUB, C_P_F,
-                     C_PERIOD, C_RW, C_TF, CFG_SIZE, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR,
-                     O_POS_ERR, O_U_APPLIED, O_U_CMD, REWARD_COLUMNS, STATUS_NAMES,
+from .kernel import (C_ACTION_SCALE, C_DT, C_FILTER_ALPHA, C_KEEP_OUT, C_LAW, C_LAW_PARAMS,
+                     C_LIMITS, C_MAX_RANGE, C_N_CTRL, C_N_SUB, C_OBS_EXTRA, C_P_F, C_PERIOD,
+                     C_RW, C_TF, CFG_SIZE, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR,
+                     O_POS_ERR, O_U_APPLIED, O_U_CMD, O_U_LAW, OBS_EXTRA_FILTER,
+                     OBS_EXTRA_FILTER_LAW, OBS_EXTRA_NONE, OBS_EXTRA_SIZES, REWARD_COLUMNS,
+                     STATUS_NAMES,
                      STATUS_RUNNING)
+from .laws import LAW_NONE, LAW_PARAMS_SIZE, BaseLaw
 from .observation import observation_bounds
 from .scoring import RW_SIZE, RewardWeights, is_success
-from .validation import ConfigError, Section, build_section, field_docs, real, type_name
+from .validation import ConfigError, Section, build_section, choice, field_docs, real, type_name
 
 #: The env's control period (s) when neither the arguments nor the scenario set one:
 #: the action is held for 1 s (10 RK4 steps of the paper's 0.1 s), 600 steps per episode.
@@ -68,6 +73,14 @@ class EnvOptions(Section):
     keep_out_radius: float = 1.0
     #: Separation (m) beyond which the episode terminates (out of range).
     max_range: float = 5000.0
+    #: Time constant (s) of the first-order low-pass filter on the action path, f = α f + (1 − α) a with α = exp(−control_period / τ); 0: no filter (v0).
+    action_filter_s: float = 0.0
+    #: Fraction of the actuator limits one unit of (filtered) action commands; with a base law, the residual's authority (e.g. 0.2).
+    action_scale: float = 1.0
+    #: A compiled law (`laws.BaseLaw`, built by `prox_env.baselines.kernel_law`) whose command the action is added to (residual control); None: the action alone.
+    base_law: BaseLaw | None = None
+    #: Observation layout: "v0" (13 entries) or "v1" (+ the filtered action f, and the base law's next command with a base law).
+    observation: str = "v0"
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, (str, os.PathLike, Scenario)):
@@ -87,6 +100,25 @@ class EnvOptions(Section):
                 RandomizationRanges, self.randomization, "randomization"))
         self._norm("keep_out_radius", real, (">=", 0.0), ("<=", 1e6))
         self._norm("max_range", real, (">", self.keep_out_radius), ("<=", 1e9))
+        self._norm("action_filter_s", real, (">=", 0.0), ("<=", 1e4))
+        self._norm("action_scale", real, (">=", 0.0), ("<=", 1e3))
+        if self.base_law is not None and not isinstance(self.base_law, BaseLaw):
+            raise ConfigError(f"base_law must be a prox_env.laws.BaseLaw or None (build one "
+                              f"with prox_env.baselines.kernel_law), got "
+                              f"{type_name(self.base_law)}")
+        self._norm("observation", choice, OBSERVATIONS)
+
+    @property
+    def obs_extra_code(self) -> int:
+        """What the observation adds to the 13 entries of v0 (``kernel.OBS_EXTRA_*``)."""
+        if self.observation == "v0":
+            return OBS_EXTRA_NONE
+        return OBS_EXTRA_FILTER_LAW if self.base_law is not None else OBS_EXTRA_FILTER
+
+    @property
+    def obs_extra(self) -> int:
+        """The number of observation entries beyond the 13 of v0."""
+        return OBS_EXTRA_SIZES[self.obs_extra_code]
 
     @classmethod
     def from_kwargs(cls, kwargs: Mapping[str, Any]) -> "EnvOptions":
@@ -103,6 +135,8 @@ class EnvOptions(Section):
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
+#: The observation layouts (``EnvOptions.observation``).
+OBSERVATIONS = ("v0", "v1")
 #: The argument names of :class:`EnvOptions`, in order.
 OPTION_NAMES = tuple(f.name for f in dataclasses.fields(EnvOptions))
 #: The options that describe the episode distribution rather than the task: an env of
@@ -228,6 +262,13 @@ def make_setup(options: EnvOptions | None = None, **kwargs: Any) -> EnvSetup:
     cfg[C_LIMITS:C_LIMITS + 6] = limits
     cfg[C_P_F:C_P_F + 3] = p_f
     cfg[C_RW:C_RW + RW_SIZE] = opts.reward_weights.to_array()
+    cfg[C_ACTION_SCALE] = opts.action_scale
+    cfg[C_FILTER_ALPHA] = (math.exp(-integ_s.control_period / opts.action_filter_s)
+                           if opts.action_filter_s > 0.0 else 0.0)
+    cfg[C_OBS_EXTRA] = opts.obs_extra_code
+    cfg[C_LAW] = LAW_NONE if opts.base_law is None else opts.base_law.code
+    cfg[C_LAW_PARAMS:C_LAW_PARAMS + LAW_PARAMS_SIZE] = (
+        0.0 if opts.base_law is None else opts.base_law.params)
     cfg.setflags(write=False)
     return EnvSetup(options=opts, scenario=scen, limits=limits, p_f=p_f, cfg=cfg)
 
@@ -245,9 +286,10 @@ def check_reset_position(setup: EnvSetup, conditions: EpisodeConditions) -> None
                          f"{s.leader.orbit.initial_radius:g} m from its centre)")
 
 
-def make_spaces() -> tuple[spaces.Box, spaces.Box]:
-    """(observation_space, action_space) of one env."""
-    low, high = observation_bounds()
+def make_spaces(extra: int = 0) -> tuple[spaces.Box, spaces.Box]:
+    """(observation_space, action_space) of one env (``extra``: the observation's
+    entries beyond the 13 of v0)."""
+    low, high = observation_bounds(extra)
     obs_space = spaces.Box(low=low, high=high, dtype=np.float32)
     act_space = spaces.Box(low=-1.0, high=1.0, shape=(6,), dtype=np.float32)
     return obs_space, act_space
@@ -296,6 +338,7 @@ def step_info(o: list, status: int) -> dict:
         info[key] = o[col]
     info["u_cmd"] = np.array(o[O_U_CMD:O_U_CMD + 6])
     info["u_applied"] = np.array(o[O_U_APPLIED:O_U_APPLIED + 6])
+    info["u_law"] = np.array(o[O_U_LAW:O_U_LAW + 6])
     if status != STATUS_RUNNING:
         info["metrics"] = {key: o[col] for key, col in METRIC_COLUMNS}
         info["is_success"] = is_success(o[O_POS_ERR], o[O_ATT_ERR])

@@ -23,9 +23,10 @@ from .actuators import saturate
 from .dynamics import (HEALTH_NOT_ORTHONORMAL, HEALTH_RATE, HEALTH_UNBOUND_ORBIT, WORK_ROWS,
                        state_health, truth_step)
 from .layout import FOLLOWER, LEADER, P_FOLLOWER_M, S_B, STATE_SIZE
-from .observation import encode_into
+from .laws import LAW_DIVERGED, LAW_PARAMS_SIZE, LAW_STATE0, LAW_STATE_SIZE, law_command
+from .observation import OBS_ACTION_CLIP, OBS_SIZE, encode_into
 from .relative import relative_state
-from .scoring import (METRIC_KEYS, REWARD_TERM_KEYS, RW_SIZE, effort_increment,
+from .scoring import (METRIC_KEYS, REWARD_TERM_KEYS, RW_SIZE, effort_increment, policy_terms,
                       progress_potential, reward_terms, terminal_penalty, tracking_errors)
 
 # --- episode status --------------------------------------------------------------
@@ -39,10 +40,12 @@ STATUS_NON_FINITE = 4  # terminated: the state is no longer finite
 STATUS_NOT_ORTHONORMAL = 4 + HEALTH_NOT_ORTHONORMAL  # an attitude matrix left SO(3)
 STATUS_UNBOUND_ORBIT = 4 + HEALTH_UNBOUND_ORBIT  # a body's orbital energy is >= 0 (escaping)
 STATUS_RATE_BEYOND_VALIDATED = 4 + HEALTH_RATE  # a body spins faster than validated
+STATUS_CONTROLLER_DIVERGED = 8  # terminated: the base law's adaptive estimates escaped
 BAD_ACTION = -1  # transition refused a non-finite action (nothing changed)
 #: ``info["status"]`` strings, indexed by status code.
 STATUS_NAMES = ("running", "time_limit", "collision", "out_of_range", "non_finite",
-                "not_orthonormal", "unbound_orbit", "rate_beyond_validated")
+                "not_orthonormal", "unbound_orbit", "rate_beyond_validated",
+                "controller_diverged")
 
 # --- kernel configuration vector (one per env; shared by all rows of a vector env) -----
 C_DT = 0  # RK4 step h (s)
@@ -54,8 +57,16 @@ C_KEEP_OUT = 5  # keep-out radius (m)
 C_MAX_RANGE = 6  # maximum range (m)
 C_LIMITS = 7  # 6 actuator limits [tau_max x3; phi_max x3]
 C_P_F = 13  # 3, desired relative position p_f (m, leader axes)
-C_RW = 16  # RewardWeights.to_array()
-CFG_SIZE = C_RW + RW_SIZE
+C_ACTION_SCALE = 16  # fraction of the limits one unit of action commands (1: v0)
+C_FILTER_ALPHA = 17  # low-pass coefficient of the action path, f = a f + (1 - a) action (0: none)
+C_OBS_EXTRA = 18  # observation beyond the 13 of v0: 0 none, 1 the filter state, 2 + the law's command
+C_LAW = 19  # base law code (laws.LAW_*): its command is added to the policy's
+C_RW = 20  # RewardWeights.to_array()
+C_LAW_PARAMS = C_RW + RW_SIZE  # LAW_PARAMS_SIZE, the base law's parameters (laws.AV_* / TS_*)
+CFG_SIZE = C_LAW_PARAMS + LAW_PARAMS_SIZE
+#: C_OBS_EXTRA codes and the observation entries each adds
+OBS_EXTRA_NONE, OBS_EXTRA_FILTER, OBS_EXTRA_FILTER_LAW = 0, 1, 2
+OBS_EXTRA_SIZES = (0, 6, 12)
 
 # --- transition record (float64) -----------------------------------------------------
 O_U_CMD = 0  # 6, commanded wrench action * limits (N m, N)
@@ -64,23 +75,33 @@ O_ATT_ERR = 12  # ||Theta_tilde|| (deg)    -- the tracking_errors order
 O_POS_ERR = 13  # ||a|| (m)
 O_VEL_ERR = 14  # ||nu_tilde|| (m/s)
 O_ANGVEL_ERR = 15  # ||omega_tilde|| (rad/s)
-O_REWARD = 16  # the reward: sum of the six terms below, in order
-O_TERMS = 17  # 7, REWARD_TERM_KEYS order
-O_T = 24  # time at the end of the step (s)
-O_DELTA_V = 25  # running delta-v (m/s)
-O_TORQUE_IMPULSE = 26  # running torque impulse (N m s)
-OUT_SIZE = 27
+O_REWARD = 16  # the reward: the sum of the terms below, in order
+O_TERMS = 17  # len(REWARD_TERM_KEYS), in that order
+O_T = O_TERMS + len(REWARD_TERM_KEYS)  # time at the end of the step (s)
+O_DELTA_V = O_T + 1  # running delta-v (m/s)
+O_TORQUE_IMPULSE = O_T + 2  # running torque impulse (N m s)
+O_MIN_SEPARATION = O_T + 3  # running minimum of ||X|| over every RK4 step (m)
+O_U_LAW = O_T + 4  # 6, the base law's command for the NEXT step (N m, N; 0 without a law)
+OUT_SIZE = O_U_LAW + 6
 
 # --- per-episode accumulator (float64) ---------------------------------------------
 A_DELTA_V = 0  # running delta-v (m/s)
 A_TORQUE_IMPULSE = 1  # running torque impulse (N m s)
 A_POTENTIAL = 2  # progress potential Phi of the current state (scoring.progress_potential)
-ACC_SIZE = 3
+A_MIN_SEPARATION = 3  # minimum ||X|| so far (m)
+A_FILTER = 4  # 6, the filtered action f of the last step (0 at reset)
+A_ETA = 10  # 6, eta_tilde of the current state (the next step's base law reads it)
+A_XI = 16  # 6, xi_rel of the current state
+A_U_LAW = 22  # 6, the base law's command for the next step
+A_LAW_FAILED = 28  # 1 when the base law diverged computing the next command
+A_LAW_STATE = 29  # LAW_STATE_SIZE, the base law's state (AVFTC's estimates)
+ACC_SIZE = A_LAW_STATE + LAW_STATE_SIZE
 
 #: (info key, record column) of what every step and reset info holds, besides "status".
 INFO_COLUMNS = (("t", O_T), ("pos_err_m", O_POS_ERR), ("att_err_deg", O_ATT_ERR),
                 ("vel_err_mps", O_VEL_ERR), ("angvel_err_radps", O_ANGVEL_ERR),
-                ("delta_v_mps", O_DELTA_V), ("torque_impulse_Nms", O_TORQUE_IMPULSE))
+                ("delta_v_mps", O_DELTA_V), ("torque_impulse_Nms", O_TORQUE_IMPULSE),
+                ("min_separation_m", O_MIN_SEPARATION))
 #: (info key, record column) of the reward terms, in summation order.
 REWARD_COLUMNS = tuple(zip(REWARD_TERM_KEYS, range(O_TERMS, O_TERMS + len(REWARD_TERM_KEYS))))
 #: (Table 3 key, record column) of info["metrics"], in METRIC_KEYS order.
@@ -116,39 +137,80 @@ def _write_errors(eta, xi_rel, out):
 
 
 @njit(cache=True)
-def observe(x, t, cfg, obs, out):
-    """Observation and tracking errors of state ``x`` at time t (reset): writes ``obs``
-    (13,) and ``out[O_ATT_ERR:O_ANGVEL_ERR + 1]``; returns the progress potential."""
+def _observe_state(x, t1, p, cfg, acc, obs, out):
+    """At the end of a step (or at reset, t1 = 0) with a finite state: the relative
+    state, the tracking errors, the observation, and the base law's command for the
+    next step (AVFTC's estimates advance there). Returns (potential, law status)."""
     eta, xi_rel = relative_state(x, cfg[C_P_F:C_P_F + 3])
     _write_errors(eta, xi_rel, out)
     tf = cfg[C_TF]
-    encode_into(eta, xi_rel, (tf - t) / tf, obs)
-    return progress_potential(eta, xi_rel, cfg[C_RW:C_RW + RW_SIZE])
+    encode_into(eta, xi_rel, max(tf - t1, 0.0) / tf, obs)
+    for i in range(6):
+        acc[A_ETA + i] = eta[i]
+        acc[A_XI + i] = xi_rel[i]
+    law_status = law_command(int(cfg[C_LAW]), x, t1, eta, xi_rel,
+                             cfg[C_LAW_PARAMS:C_LAW_PARAMS + LAW_PARAMS_SIZE],
+                             acc[A_LAW_STATE:A_LAW_STATE + LAW_STATE_SIZE], p,
+                             acc[A_U_LAW:A_U_LAW + 6])
+    extra = int(cfg[C_OBS_EXTRA])
+    if extra >= OBS_EXTRA_FILTER:
+        for i in range(6):
+            obs[OBS_SIZE + i] = min(max(acc[A_FILTER + i], -OBS_ACTION_CLIP), OBS_ACTION_CLIP)
+    if extra >= OBS_EXTRA_FILTER_LAW:
+        limits = cfg[C_LIMITS:C_LIMITS + 6]
+        for i in range(6):
+            obs[OBS_SIZE + 6 + i] = min(max(acc[A_U_LAW + i] / limits[i], -OBS_ACTION_CLIP),
+                                        OBS_ACTION_CLIP)
+    for i in range(6):
+        out[O_U_LAW + i] = acc[A_U_LAW + i]
+    return progress_potential(eta, xi_rel, cfg[C_RW:C_RW + RW_SIZE]), law_status
 
 
 @njit(cache=True)
 def transition(x, k, action, p, cfg, acc, obs, out):
     """Advance the episode by control step k -> k + 1 under ``action`` (6,), in place.
 
-    The arithmetic of :func:`prox_env.sim.simulate`: u_cmd = action * limits,
-    u = sat(u_cmd) (Eq. 44), then RK4 steps of h from t_k = k * period with u held,
-    step j starting at t_k + j h (as :func:`prox_env.dynamics.propagate`). After every
-    RK4 step the separation ||X|| is checked: inside ``keep_out`` (collision), beyond
-    ``max_range``, or NaN ends the episode there (the step is cut short). Then the
-    relative state (Eq. 22, 24), the tracking errors, the effort increments (added
-    to ``acc`` (``A_*`` offsets)), the reward terms and the observation
-    (into ``obs``; left untouched if the state is not finite).
+    The policy's action passes the action path: the low-pass filter
+    f = alpha f_prev + (1 - alpha) action (alpha = ``C_FILTER_ALPHA``; 0: f = action),
+    scaled by ``C_ACTION_SCALE`` of the limits and added to the base law's command
+    (``C_LAW``; none: zero): u_cmd = u_law + scale f limits. Then the arithmetic of
+    :func:`prox_env.sim.simulate`: u = sat(u_cmd) (Eq. 44), steps of h from
+    t_k = k * period with u held, step j starting at t_k + j h (as
+    :func:`prox_env.dynamics.propagate`). After every step the separation ||X|| is
+    checked: inside ``keep_out`` (collision), beyond ``max_range``, or NaN ends the
+    episode there (the step is cut short); at the end of the period the state's
+    validity (:func:`prox_env.dynamics.state_health`). Then the relative state
+    (Eq. 22, 24), the tracking errors, the effort increments (added to ``acc``
+    (``A_*`` offsets)), the reward terms, the observation (into ``obs``; left untouched
+    if the state is not finite) and the base law's next command.
 
     Returns the status code (``STATUS_*``), or ``BAD_ACTION`` without touching
-    anything if an action entry is not finite.
+    anything if an action entry, or the command it gives, is not finite.
     """
+    limits = cfg[C_LIMITS:C_LIMITS + 6]
+    alpha = cfg[C_FILTER_ALPHA]
+    scale = cfg[C_ACTION_SCALE]
+    if acc[A_LAW_FAILED] != 0.0:  # the base law has no command for this step: end here
+        for i in range(6):
+            out[O_U_CMD + i] = out[O_U_APPLIED + i] = 0.0
+        for i in range(len(REWARD_TERM_KEYS)):
+            out[O_TERMS + i] = 0.0
+        tf = cfg[C_TF]
+        t0 = k * cfg[C_PERIOD]
+        r_term = terminal_penalty(cfg[C_RW:C_RW + RW_SIZE], tf - t0)
+        out[O_TERMS + len(REWARD_TERM_KEYS) - 1] = r_term
+        out[O_REWARD] = r_term
+        out[O_T] = t0
+        return STATUS_CONTROLLER_DIVERGED
+    f = np.empty(6)
+    u_cmd = np.empty(6)
     for i in range(6):
         if not math.isfinite(action[i]):
             return BAD_ACTION
-    limits = cfg[C_LIMITS:C_LIMITS + 6]
-    u_cmd = np.empty(6)
-    for i in range(6):
-        u_cmd[i] = action[i] * limits[i]
+        f[i] = alpha * acc[A_FILTER + i] + (1.0 - alpha) * action[i] if alpha != 0.0 \
+            else action[i]
+        u_cmd[i] = acc[A_U_LAW + i] + f[i] * scale * limits[i] if scale != 1.0 \
+            else acc[A_U_LAW + i] + f[i] * limits[i]
         if not math.isfinite(u_cmd[i]):  # |action| so large that the command overflows
             return BAD_ACTION
     u = saturate(u_cmd, limits)
@@ -162,9 +224,12 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     status = STATUS_RUNNING
     n_done = n_sub
     work = np.empty((WORK_ROWS, STATE_SIZE))
+    min_sq = acc[A_MIN_SEPARATION] * acc[A_MIN_SEPARATION]
     for j in range(n_sub):
         truth_step(x, t0 + j * h, h, u, p, work)
         d2 = _separation_sq(x)
+        if d2 < min_sq:
+            min_sq = d2
         if not d2 >= keep_out_sq:  # also NaN
             status = STATUS_NON_FINITE if d2 != d2 else STATUS_COLLISION
             n_done = j + 1
@@ -173,6 +238,7 @@ def transition(x, k, action, p, cfg, acc, obs, out):
             status = STATUS_OUT_OF_RANGE
             n_done = j + 1
             break
+    acc[A_MIN_SEPARATION] = math.sqrt(min_sq)
     if n_done == n_sub:  # the full period: on the control grid, as simulate's times[k + 1]
         t1 = (k + 1) * period
         duration = period
@@ -186,15 +252,21 @@ def transition(x, k, action, p, cfg, acc, obs, out):
         if health != 0:
             status = STATUS_NON_FINITE + health
     rw = cfg[C_RW:C_RW + RW_SIZE]
+    f_prev = acc[A_FILTER:A_FILTER + 6].copy()
+    for i in range(6):
+        acc[A_FILTER + i] = f[i]
     if status == STATUS_NON_FINITE:
         for i in range(4):
             out[O_ATT_ERR + i] = np.nan
+        for i in range(6):
+            out[O_U_LAW + i] = 0.0
         potential = progress_potential(np.full(6, np.inf), np.zeros(6), rw)
     else:
-        eta, xi_rel = relative_state(x, cfg[C_P_F:C_P_F + 3])
-        _write_errors(eta, xi_rel, out)
-        encode_into(eta, xi_rel, max(tf - t1, 0.0) / tf, obs)
-        potential = progress_potential(eta, xi_rel, rw)
+        potential, law_status = _observe_state(x, t1, p, cfg, acc, obs, out)
+        if law_status == LAW_DIVERGED:  # the next step has no command: the episode ends
+            acc[A_LAW_FAILED] = 1.0
+            if status == STATUS_RUNNING and k + 1 < int(cfg[C_N_CTRL]):
+                status = STATUS_CONTROLLER_DIVERGED
     r_progress = potential - acc[A_POTENTIAL]  # potential-based shaping, telescopes
     acc[A_POTENTIAL] = potential
     d_dv, d_imp = effort_increment(u, p[P_FOLLOWER_M], duration)
@@ -203,32 +275,47 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     reward, r_pos, r_att, r_vel, r_angvel, r_effort = reward_terms(
         out[O_POS_ERR], math.radians(out[O_ATT_ERR]), out[O_VEL_ERR], out[O_ANGVEL_ERR],
         u, limits, duration, rw)
+    r_rate, r_fuel = policy_terms(f, f_prev, u, limits, duration, rw)
     if status == STATUS_RUNNING and k + 1 >= int(cfg[C_N_CTRL]):
         status = STATUS_TIME_LIMIT
     r_term = terminal_penalty(rw, tf - t1) if status >= STATUS_COLLISION else 0.0
     for i in range(6):
         out[O_U_CMD + i] = u_cmd[i]
         out[O_U_APPLIED + i] = u[i]
-    out[O_REWARD] = reward + r_progress + r_term
+    out[O_REWARD] = reward + r_rate + r_fuel + r_progress + r_term
     out[O_TERMS] = r_pos
     out[O_TERMS + 1] = r_att
     out[O_TERMS + 2] = r_vel
     out[O_TERMS + 3] = r_angvel
     out[O_TERMS + 4] = r_effort
-    out[O_TERMS + 5] = r_progress
-    out[O_TERMS + 6] = r_term
+    out[O_TERMS + 5] = r_rate
+    out[O_TERMS + 6] = r_fuel
+    out[O_TERMS + 7] = r_progress
+    out[O_TERMS + 8] = r_term
     out[O_T] = t1
     out[O_DELTA_V] = acc[A_DELTA_V]
     out[O_TORQUE_IMPULSE] = acc[A_TORQUE_IMPULSE]
+    out[O_MIN_SEPARATION] = acc[A_MIN_SEPARATION]
     return status
 
 
-def start_record(x, cfg, obs, out, acc) -> None:
+@njit(cache=True)
+def start_record(x, p, cfg, obs, out, acc) -> int:
     """Observation, record and accumulator of an episode's initial state (t = 0, no
-    effort yet, the progress potential of the initial state)."""
+    effort yet, the filter at rest, the base law's initial state and its first command,
+    the progress potential of the initial state). Returns the law status (LAW_*)."""
     acc[:] = 0.0
-    acc[A_POTENTIAL] = observe(x, 0.0, cfg, obs, out)
+    acc[A_MIN_SEPARATION] = math.sqrt(_separation_sq(x))
+    state0 = cfg[C_LAW_PARAMS + LAW_STATE0:C_LAW_PARAMS + LAW_STATE0 + LAW_STATE_SIZE]
+    for i in range(LAW_STATE_SIZE):
+        acc[A_LAW_STATE + i] = state0[i]
+    potential, law_status = _observe_state(x, 0.0, p, cfg, acc, obs, out)
+    acc[A_POTENTIAL] = potential
+    if law_status == LAW_DIVERGED:  # the first step will end the episode at once
+        acc[A_LAW_FAILED] = 1.0
     out[O_T] = out[O_DELTA_V] = out[O_TORQUE_IMPULSE] = 0.0
+    out[O_MIN_SEPARATION] = acc[A_MIN_SEPARATION]
+    return law_status
 
 
 @njit(cache=True)

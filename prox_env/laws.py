@@ -13,6 +13,7 @@ vector (AVFTC's adaptive estimates); :func:`law_command` evaluates it.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -46,10 +47,13 @@ TS_R, TS_EPS, TS_DELTA = 12, 13, 14
 TS_J, TS_M = 15, 24  # nominal inertia (9, row-major) and mass
 TS_MU, TS_J2, TS_RE, TS_GG_ON, TS_J2_ON = 25, 26, 27, 28, 29
 TS_SIZE = 30
-#: Room for the parameters of any law in the kernel configuration vector.
-LAW_PARAMS_SIZE = max(AV_SIZE, TS_SIZE)
 #: Room for the state of any law in the per-episode accumulator.
 LAW_STATE_SIZE = AV_STATE_SIZE
+#: Offset, in a law's parameter block, of its initial state (AVFTC: k1(0), k2(0), c1(0),
+#: c2(0)): the block ends with it.
+LAW_STATE0 = max(AV_SIZE, TS_SIZE)
+#: The parameter block of any law in the kernel configuration vector.
+LAW_PARAMS_SIZE = LAW_STATE0 + LAW_STATE_SIZE
 
 LAW_OK = 0
 LAW_DIVERGED = 1  # an adaptive estimate became non-finite or exceeded its limit
@@ -84,29 +88,6 @@ def robust_term(s_j, gamma_j, epsilon, boundary):
     if n > epsilon:
         return gamma_j * s_j / n
     return gamma_j * s_j / epsilon
-
-
-@njit(cache=True)
-def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, boundary, regressor):
-    """Eq. 53-55. ``est = [k1, k2, c1, c2]``. Returns (u_c, est_dot, s)."""
-    s = sliding_variable(eta, xi_rel, gamma, r)
-    k1, k2, c1, c2 = est[0], est[1], est[2], est[3]
-    psi_tau = np.concatenate((gamma[:3] * eta[:3], xi_rel[:3]))
-    psi_phi = np.concatenate((gamma[3:] * eta[3:], xi_rel[3:]))
-    n_psi_tau, n_psi_phi = lie.norm(psi_tau), lie.norm(psi_phi)
-    s_tau, s_phi = s[:3], s[3:]
-    u_s = np.concatenate((robust_term(s_tau, rho * c1 * k1 * n_psi_tau, epsilon, boundary),
-                          robust_term(s_phi, rho * c2 * k2 * n_psi_phi, epsilon, boundary)))
-    u = -p * s - l * lie.sig(s, r) - u_s
-    n_s_tau, n_s_phi = lie.norm(s_tau), lie.norm(s_phi)
-    if regressor == REGRESSOR_XI:
-        reg_tau, reg_phi = lie.norm(xi_rel[:3]), lie.norm(xi_rel[3:])
-    else:
-        reg_tau, reg_phi = n_psi_tau, n_psi_phi
-    est_dot = np.array([rho1 * n_s_tau * reg_tau, rho2 * n_s_phi * reg_phi,
-                        rho * c1 ** 3 * k1 * n_s_tau * n_psi_tau,
-                        rho * c2 ** 3 * k2 * n_s_phi * n_psi_phi])
-    return u, est_dot, s
 
 
 @njit(cache=True)
@@ -204,3 +185,27 @@ def law_command(code, x, t, eta, xi_rel, params, state, p, u_out):
     for i in range(6):
         u_out[i] = 0.0
     return LAW_OK
+
+
+@dataclass(frozen=True)
+class BaseLaw:
+    """A compiled law for the kernel: its ``name`` (a key of :data:`LAW_CODES`) and its
+    packed parameter block (``LAW_PARAMS_SIZE`` floats: the ``AV_*`` / ``TS_*`` layout,
+    then the initial state at ``LAW_STATE0``). The baselines build them from their gains
+    (``prox_env.baselines.kernel_law``)."""
+
+    name: str
+    params: tuple
+
+    def __post_init__(self) -> None:
+        if self.name not in LAW_CODES:
+            raise ValueError(f"base law must be one of {', '.join(LAW_CODES)}, got {self.name!r}")
+        params = tuple(float(v) for v in self.params)
+        if len(params) != LAW_PARAMS_SIZE or not all(math.isfinite(v) for v in params):
+            raise ValueError(f"base law {self.name}: params must be {LAW_PARAMS_SIZE} finite "
+                             f"numbers, got {len(params)}")
+        object.__setattr__(self, "params", params)
+
+    @property
+    def code(self) -> int:
+        return LAW_CODES[self.name]

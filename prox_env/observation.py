@@ -130,14 +130,35 @@ def decode(obs):
     return eta_tilde, xi_rel, np.float64(obs[OBS_TIME_LEFT])
 
 
-def observation_bounds() -> tuple[np.ndarray, np.ndarray]:
+#: The v1 observation appends plain (not compressed) action-path entries, each clipped to
+#: +-this: the policy's filtered action f (fraction of the limits the action spans) and,
+#: with a base law, its command as a fraction of the limits. Beyond |2| the actuator is
+#: saturated either way.
+OBS_ACTION_CLIP = 2.0
+#: (name, meaning) of the extra groups, in order (env option ``observation``).
+EXTRA_GROUPS = (("action_filter", "the policy's filtered action f, fraction of the action scale"),
+                ("base_law_command", "the base law's next command u_law / limits"))
+
+
+def observation_bounds(extra: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) float32 arrays of the observation box: +-log1p(c / s) per compressed
     component (rounded to float32, so every encoded value lies inside), [0, 1] for the
-    time left."""
-    high = np.empty(OBS_SIZE, dtype=np.float32)
+    time left, +-:data:`OBS_ACTION_CLIP` for ``extra`` appended action-path entries."""
+    high = np.empty(OBS_SIZE + extra, dtype=np.float32)
     for i in range(12):  # the very function encode uses, so the rounding is the same
         high[i] = compress(OBS_CLIPS[i], OBS_SCALES[i], OBS_CLIPS[i])
     high[OBS_TIME_LEFT] = 1.0
+    high[OBS_SIZE:] = OBS_ACTION_CLIP
     low = -high
     low[OBS_TIME_LEFT] = 0.0
     return low, high
+
+
+def observation_layout(extra: int = 0) -> tuple[str, ...]:
+    """One string per entry of an observation with ``extra`` appended entries (what a
+    trained model records, so that a model trained on another layout is refused)."""
+    out = OBSERVATION_LAYOUT
+    for g, (name, _) in enumerate(EXTRA_GROUPS):
+        if extra >= 6 * (g + 1):
+            out = out + tuple(f"{name}[{i}] clip={OBS_ACTION_CLIP:g}" for i in range(6))
+    return out

@@ -113,7 +113,8 @@ SUCCESS_ATT_ERR_DEG = 1.0
 
 #: info keys of the reward terms, in the order they are summed into the reward.
 REWARD_TERM_KEYS = ("reward_pos", "reward_att", "reward_vel", "reward_angvel",
-                    "reward_effort", "reward_progress", "reward_terminal")
+                    "reward_effort", "reward_rate", "reward_fuel", "reward_progress",
+                    "reward_terminal")
 
 # Offsets in RewardWeights.to_array() (read by the compiled reward).
 RW_W_POS, RW_W_ATT, RW_W_VEL, RW_W_ANGVEL, RW_W_EFFORT, RW_W_TERMINAL = range(6)
@@ -121,7 +122,8 @@ RW_S_POS, RW_S_ATT, RW_S_VEL, RW_S_ANGVEL = range(6, 10)
 RW_E_POS, RW_E_ATT, RW_E_VEL, RW_E_ANGVEL = range(10, 14)
 RW_TIME_SCALE = 14
 RW_W_PROGRESS, RW_PROGRESS_HORIZON, RW_PROGRESS_TRANSLATION_GAIN = 15, 16, 17
-RW_SIZE = 18
+RW_W_RATE, RW_W_FUEL = 18, 19
+RW_SIZE = 20
 
 
 #: Largest reward weight: with T >= 1e-3 s and episodes of <= 1e7 s the return stays
@@ -185,13 +187,20 @@ class RewardWeights(Section):
     #: flat far out (at 1 km a full-thrust step moves c_a ~15x less than a full-torque
     #: step moves c_Theta), so position is learnt long after attitude unless g_p > 1.
     progress_translation_gain: float = 1.0
+    #: w_r, weight of the action-rate cost min(1, sum_i |f_i - f_prev_i| / 12) on the
+    #: policy's filtered action f (an L1 rate penalty: smoothness while training; 0 in
+    #: the benchmark reward).
+    action_rate: float = 0.0
+    #: w_f, weight of the fuel cost min(1, ||phi|| / ||phi_max||) of the applied force
+    #: (Δv per second while training; 0 in the benchmark reward).
+    fuel: float = 0.0
 
     def __post_init__(self) -> None:
         # ranges keep every term and the whole-episode return finite in float64
         for f in dataclasses.fields(self):
             self._norm(f.name, real)
         for name in ("position", "attitude", "velocity", "angular_velocity", "effort", "terminal",
-                     "progress", "progress_translation_gain"):
+                     "progress", "progress_translation_gain", "action_rate", "fuel"):
             self._norm(name, real, (">=", 0.0), ("<=", MAX_REWARD_WEIGHT))
         for err, unit in (("position", "m"), ("attitude", "rad"), ("velocity", "mps"),
                           ("angular_velocity", "radps")):
@@ -203,8 +212,9 @@ class RewardWeights(Section):
 
     @property
     def total_weight(self) -> float:
-        """sum_i w_i + w_u: minus the worst per-step reward at dt = T."""
-        return self.position + self.attitude + self.velocity + self.angular_velocity + self.effort
+        """sum_i w_i + w_u + w_r + w_f: minus the worst per-step reward at dt = T."""
+        return (self.position + self.attitude + self.velocity + self.angular_velocity
+                + self.effort + self.action_rate + self.fuel)
 
     def to_array(self) -> np.ndarray:
         """The flat float64 vector (``RW_*`` offsets) the compiled reward reads."""
@@ -215,7 +225,7 @@ class RewardWeights(Section):
             self.position_saturation_m, self.attitude_saturation_rad,
             self.velocity_saturation_mps, self.angular_velocity_saturation_radps,
             self.time_scale_s, self.progress, self.progress_horizon_s,
-            self.progress_translation_gain])
+            self.progress_translation_gain, self.action_rate, self.fuel])
 
 
 def reward_weights_table() -> str:
@@ -264,6 +274,25 @@ def reward_terms(pos_err_m, att_err_rad, vel_err_mps, angvel_err_radps, u_applie
 
 
 @njit(cache=True)
+def policy_terms(f, f_prev, u_applied, limits, duration, rw):
+    """The training-time terms of one step: (r_rate, r_fuel), the action-rate cost of the
+    policy's filtered action ``f`` against ``f_prev`` and the fuel cost of the applied
+    force, each in [-w duration / T, 0] (zero with the benchmark's zero weights)."""
+    k = -duration / rw[RW_TIME_SCALE]
+    dsum = 0.0
+    fsq = 0.0
+    lsq = 0.0
+    for i in range(6):
+        dsum += abs(f[i] - f_prev[i])
+    for i in range(3, 6):
+        fsq += u_applied[i] * u_applied[i]
+        lsq += limits[i] * limits[i]
+    r_rate = k * rw[RW_W_RATE] * min(1.0, dsum / 12.0)
+    r_fuel = k * rw[RW_W_FUEL] * min(1.0, math.sqrt(fsq / lsq))
+    return r_rate, r_fuel
+
+
+@njit(cache=True)
 def progress_potential(eta, xi_rel, rw):
     """Phi = -w_p [c_Theta(||Theta + T_p omega||) + g_p c_a(||beta + T_p nu||)] in
     [-w_p (1 + g_p), 0]: the potential of the progress term (formula above); a
@@ -288,7 +317,8 @@ def progress_potential(eta, xi_rel, rw):
 def terminal_penalty(rw, time_remaining):
     """-w_terminal (sum_i w_i + w_u) (t_f - t) / T: charged once on a physical
     termination with ``time_remaining`` = t_f - t (s) left."""
-    total = rw[RW_W_POS] + rw[RW_W_ATT] + rw[RW_W_VEL] + rw[RW_W_ANGVEL] + rw[RW_W_EFFORT]
+    total = (rw[RW_W_POS] + rw[RW_W_ATT] + rw[RW_W_VEL] + rw[RW_W_ANGVEL] + rw[RW_W_EFFORT]
+             + rw[RW_W_RATE] + rw[RW_W_FUEL])
     return -rw[RW_W_TERMINAL] * total * max(time_remaining, 0.0) / rw[RW_TIME_SCALE]
 
 
@@ -305,8 +335,14 @@ def episode_return(eta, xi_rel, u_applied, limits, control_period,
     """The env's return of a recorded run (e.g. :class:`~prox_env.sim.Trajectory`
     ``eta``, ``xi_rel``, ``u_applied``, n rows at the control steps, n - 1 applied):
     step k earns the reward of the errors at t_{k+1} and ``u_applied[k]``, plus the
-    progress term Phi(s_{k+1}) - Phi(s_k). No terminal term (a recorded run reaches t_f)."""
-    rw = (weights or RewardWeights()).to_array()
+    progress term Phi(s_{k+1}) - Phi(s_k). No terminal term (a recorded run reaches t_f).
+    The training-time rate term needs the policy's action, which a recorded run does not
+    have: weights with ``action_rate`` > 0 are refused."""
+    weights = weights or RewardWeights()
+    if weights.action_rate != 0.0:
+        raise ValueError("episode_return: reward_weights.action_rate needs the policy's "
+                         "actions, which a recorded run does not hold; use 0")
+    rw = weights.to_array()
     limits = np.asarray(limits, dtype=float)
     eta, xi_rel, u_applied = (np.asarray(a, dtype=float) for a in (eta, xi_rel, u_applied))
     total = 0.0
@@ -314,6 +350,8 @@ def episode_return(eta, xi_rel, u_applied, limits, control_period,
         att_deg, pos, vel, rate = tracking_errors(eta[k + 1], xi_rel[k + 1])
         total += reward_terms(pos, math.radians(att_deg), vel, rate, u_applied[k], limits,
                               float(control_period), rw)[0]
+        total += policy_terms(np.zeros(6), np.zeros(6), u_applied[k], limits,
+                              float(control_period), rw)[1]
         total += progress_potential(eta[k + 1], xi_rel[k + 1], rw) - progress_potential(
             eta[k], xi_rel[k], rw)
     return total

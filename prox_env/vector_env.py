@@ -42,7 +42,7 @@ from .config import Scenario
 from .env_setup import EnvOptions, as_action, check_reset_position, make_setup, make_spaces
 from .episode import EpisodeConditions, episode_arrays, sample_episode
 from .kernel import (ACC_SIZE, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR, O_POS_ERR, O_REWARD,
-                     O_T, O_U_APPLIED, O_U_CMD, OUT_SIZE, REWARD_COLUMNS, STATUS_COLLISION,
+                     O_T, O_U_APPLIED, O_U_CMD, O_U_LAW, OUT_SIZE, REWARD_COLUMNS, STATUS_COLLISION,
                      STATUS_NAMES, STATUS_RUNNING, STATUS_TIME_LIMIT, first_bad_action,
                      start_record, transition_batch_parallel, transition_batch_serial)
 from .layout import PARAM_SIZE, STATE_SIZE
@@ -93,7 +93,8 @@ class ProxOpsVectorEnv(VectorEnv):
         n = self.num_envs = int(num_envs)
         self.render_mode = None
         self.metadata = {"render_modes": [], "autoreset_mode": self.autoreset_mode}
-        self.single_observation_space, self.single_action_space = make_spaces()
+        self.single_observation_space, self.single_action_space = make_spaces(
+            self.setup.options.obs_extra)
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
         self.parallel = bool(parallel)
@@ -103,7 +104,7 @@ class ProxOpsVectorEnv(VectorEnv):
         self._ps = np.zeros((n, PARAM_SIZE))
         self._ks = np.zeros(n, dtype=np.int64)
         self._accs = np.zeros((n, ACC_SIZE))
-        self._obs = np.zeros((n, OBS_SIZE), dtype=np.float32)
+        self._obs = np.zeros((n, OBS_SIZE + self.setup.options.obs_extra), dtype=np.float32)
         self._outs = np.zeros((n, OUT_SIZE))
         self._status = np.full(n, STATUS_RUNNING, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)  # finished last step (autoreset due)
@@ -160,7 +161,8 @@ class ProxOpsVectorEnv(VectorEnv):
         self.conditions[i] = cond
         self._ks[i] = 0
         self._status[i] = STATUS_RUNNING
-        start_record(self._xs[i], self._cfg, self._obs[i], self._outs[i], self._accs[i])
+        start_record(self._xs[i], self._ps[i], self._cfg, self._obs[i], self._outs[i],
+                     self._accs[i])
 
     def _reset_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None) -> None:
         self._commit_row(i, *self._draw_row(i, seed, options))
@@ -235,7 +237,8 @@ class ProxOpsVectorEnv(VectorEnv):
             infos[key], infos[f"_{key}"] = _masked(outs[:, col], rows, every), rows.copy()
         infos["u_cmd"] = _masked(outs[:, O_U_CMD:O_U_CMD + 6], rows, every)
         infos["u_applied"] = _masked(outs[:, O_U_APPLIED:O_U_APPLIED + 6], rows, every)
-        infos["_u_cmd"], infos["_u_applied"] = rows.copy(), rows.copy()
+        infos["u_law"] = _masked(outs[:, O_U_LAW:O_U_LAW + 6], rows, every)
+        infos["_u_cmd"], infos["_u_applied"], infos["_u_law"] = rows.copy(), rows.copy(), rows.copy()
         ended = ended & rows
         if ended.any():
             metrics: dict[str, Any] = {}

@@ -1,0 +1,65 @@
+"""The controllers' compiled form for the kernel: :func:`kernel_law` packs a
+registered controller's gains (from a scenario) into a :class:`prox_env.laws.BaseLaw`,
+which the native vector env steps for every row in the same call as the dynamics.
+
+The Python controllers (:class:`~prox_env.baselines.AVFTC`, :class:`~prox_env.baselines.TSMC`)
+remain the readable reference; the kernel path equals them to 1e-12 over a paper run
+(tests/test_kernel_laws.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from prox_env.config import Scenario
+from prox_env.laws import (AV_BOUNDARY, AV_EPS, AV_GAMMA, AV_L, AV_LIMIT, AV_P, AV_PERIOD,
+                           AV_R, AV_REGRESSOR, AV_RHO, AV_RHO1, AV_RHO2, LAW_PARAMS_SIZE,
+                           LAW_STATE0, TS_EPS, TS_GAMMA, TS_GG_ON, TS_J, TS_J2, TS_J2_ON, TS_KH,
+                           TS_DELTA, TS_M, TS_MU, TS_R, TS_RE, BaseLaw)
+
+from .avftc import AVFTC, BOUNDARY_CODES, REGRESSOR_CODES
+from .tsmc import TSMC
+
+#: The registered controllers that have a compiled form.
+KERNEL_LAWS = ("avftc", "tsmc")
+
+
+def _avftc_params(scenario: Scenario) -> np.ndarray:
+    c = AVFTC.from_scenario(scenario)
+    g = c.gains
+    p = np.zeros(LAW_PARAMS_SIZE)
+    p[AV_GAMMA:AV_GAMMA + 6] = g.gamma
+    p[AV_P:AV_P + 6] = g.p
+    p[AV_L:AV_L + 6] = g.l
+    p[AV_R], p[AV_RHO], p[AV_RHO1], p[AV_RHO2], p[AV_EPS] = g.r, g.rho, g.rho1, g.rho2, g.epsilon
+    p[AV_BOUNDARY] = BOUNDARY_CODES[g.boundary_layer]
+    p[AV_REGRESSOR] = REGRESSOR_CODES[g.adaptation_regressor]
+    p[AV_LIMIT] = g.estimate_limit
+    p[AV_PERIOD] = c.control_period
+    p[LAW_STATE0:LAW_STATE0 + 4] = (g.k1_0, g.k2_0, g.c1_0, g.c2_0)
+    return p
+
+
+def _tsmc_params(scenario: Scenario) -> np.ndarray:
+    c = TSMC.from_scenario(scenario)
+    g, k = c.gains, c.constants
+    p = np.zeros(LAW_PARAMS_SIZE)
+    p[TS_GAMMA:TS_GAMMA + 6] = g.gamma
+    p[TS_KH:TS_KH + 6] = g.k_h
+    p[TS_R], p[TS_EPS], p[TS_DELTA] = g.r, g.epsilon, g.delta
+    p[TS_J:TS_J + 9] = np.asarray(c.inertia, dtype=float).ravel()
+    p[TS_M] = c.mass
+    p[TS_MU], p[TS_J2], p[TS_RE] = k.mu, k.j2, k.r_earth
+    p[TS_GG_ON], p[TS_J2_ON] = float(c.gravity_gradient), float(c.j2)
+    return p
+
+
+def kernel_law(name: str, scenario: Scenario) -> BaseLaw:
+    """The compiled form of controller ``name`` ("avftc" or "tsmc") configured from
+    ``scenario`` exactly as ``make_controller(name, scenario)`` is (gains, [D11] Γ
+    schedule, control period, nominal model)."""
+    if name not in KERNEL_LAWS:
+        raise ValueError(f"controller {name!r} has no compiled form; choose one of "
+                         f"{', '.join(KERNEL_LAWS)}")
+    params = _avftc_params(scenario) if name == "avftc" else _tsmc_params(scenario)
+    return BaseLaw(name, tuple(params))

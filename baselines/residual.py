@@ -1,0 +1,64 @@
+"""Residual control on a sliding-mode law: ``prox_env/ProxOpsResidual-v1``.
+
+The follower's command is the base controller's (compiled, stepped by the kernel with
+the dynamics; AVFTC's adaptive estimates evolve as usual) plus a bounded, smooth
+correction from the policy (Johannink et al. 2019, Silver et al. 2018):
+
+    u_cmd = u_law(η̃, ξ̃) + action_scale · f · limits,   f = α f + (1 − α) action
+
+with ``action_scale`` the residual's authority (a fraction of the limits) and f the
+action after the low-pass filter of time constant ``action_filter_s``. The observation
+("v1") adds the filter state f and the base law's next command to the 13 entries of v0.
+Same physics, task, randomisation and benchmark reward as ``ProxOps-v0``: a residual
+policy scores on the same leaderboard.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from prox_env.env import ProxOpsEnv
+from prox_env.env_setup import EnvOptions, make_setup
+from prox_env.vector_env import ProxOpsVectorEnv
+
+from .kernel_laws import kernel_law
+
+#: The residual env's defaults (each an env option, overridable).
+RESIDUAL_DEFAULTS = {"observation": "v1", "action_scale": 0.2, "action_filter_s": 3.0}
+#: The default base controller.
+DEFAULT_BASE_CONTROLLER = "avftc"
+
+
+def residual_options(base_controller: str, options: dict[str, Any]) -> dict[str, Any]:
+    """The env options of a residual env: the defaults, ``options`` over them, and the
+    base law compiled from the scenario the env runs (its control period included)."""
+    opts = {**RESIDUAL_DEFAULTS, **options}
+    if opts.get("base_law") is None:
+        run = make_setup(EnvOptions.from_kwargs({**opts, "base_law": None})).scenario
+        opts["base_law"] = kernel_law(base_controller, run)
+    return opts
+
+
+class ResidualProxOpsEnv(ProxOpsEnv):
+    """:class:`~prox_env.env.ProxOpsEnv` with a base controller (module docstring).
+    Arguments: ``base_controller`` ("avftc" | "tsmc") and the env options (defaults
+    :data:`RESIDUAL_DEFAULTS`)."""
+
+    def __init__(self, *, base_controller: str = DEFAULT_BASE_CONTROLLER,
+                 render_mode: str | None = None, **options: Any):
+        super().__init__(render_mode=render_mode, **residual_options(base_controller, options))
+        self.base_controller = base_controller
+        # pickles with its own arguments (the compiled law is rebuilt from the scenario)
+        self._ezpickle_kwargs = {"base_controller": base_controller, "render_mode": render_mode,
+                                 **options}
+
+
+class ResidualProxOpsVectorEnv(ProxOpsVectorEnv):
+    """The native vector form of :class:`ResidualProxOpsEnv`."""
+
+    def __init__(self, num_envs: int = 1, *, base_controller: str = DEFAULT_BASE_CONTROLLER,
+                 **kwargs: Any):
+        vector_args = {k: kwargs.pop(k) for k in ("autoreset_mode", "parallel", "render_mode")
+                       if k in kwargs}
+        super().__init__(num_envs, **vector_args, **residual_options(base_controller, kwargs))
+        self.base_controller = base_controller
