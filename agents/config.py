@@ -12,7 +12,7 @@ format, so the same file trains with ``prox-env train`` and with rl-zoo::
       learning_rate: 3.0e-4         # every other key: an argument of the SB3 class
       ...
     prox_env:                       # what prox-env train adds (rl-zoo never reads it)
-      algo: ppo                     # ppo | sac
+      algo: ppo                     # ppo | sac | tqc | crossq (sb3-contrib)
       vec_env: native               # native (batched env) | subproc | dummy
       eval_env_id: prox_env/ProxOpsPaper-v0
       eval_freq: 100000             # timesteps between evaluations
@@ -46,7 +46,12 @@ from typing import Any
 
 from prox_env.validation import ConfigError
 
-ALGOS = ("ppo", "sac")
+#: algorithm -> (module, class): Stable-Baselines3's and sb3-contrib's.
+ALGO_CLASSES = {"ppo": ("stable_baselines3", "PPO"), "sac": ("stable_baselines3", "SAC"),
+                "tqc": ("sb3_contrib", "TQC"), "crossq": ("sb3_contrib", "CrossQ")}
+ALGOS = tuple(ALGO_CLASSES)
+#: Evaluation rewards of the model-selection callback (``eval_reward``).
+EVAL_REWARDS = ("benchmark", "training")
 VEC_ENVS = ("native", "subproc", "dummy")
 #: The packaged agent configurations (``configs/agents/`` of the repository).
 CONFIG_DIR = Path(str(resources.files("prox_env.configs") / "agents"))
@@ -96,6 +101,12 @@ class AgentConfig:
     eval_freq: int = 100_000
     #: Episodes per evaluation.
     eval_episodes: int = 1
+    #: Seed of the selection episodes (the same at every evaluation; keep it disjoint
+    #: from the leaderboard's seeds 0-99 and any held-out test seeds).
+    eval_seed: int = 1_000_000
+    #: Reward the evaluation callback ranks models by: "benchmark" (the default reward,
+    #: what the leaderboard scores) or "training" (with the config's training terms).
+    eval_reward: str = "benchmark"
     #: Timesteps between checkpoints.
     checkpoint_freq: int = 500_000
     #: torch threads of the training process.
@@ -116,11 +127,14 @@ class AgentConfig:
         if self.algo not in ALGOS:
             raise AgentConfigError(f"algo: unknown algorithm {self.algo!r}; choose one of "
                                    f"{', '.join(ALGOS)}")
+        if self.eval_reward not in EVAL_REWARDS:
+            raise AgentConfigError(f"eval_reward must be one of {', '.join(EVAL_REWARDS)}, "
+                                   f"got {self.eval_reward!r}")
         if self.vec_env not in VEC_ENVS:
             raise AgentConfigError(f"vec_env must be one of {', '.join(VEC_ENVS)}, "
                                    f"got {self.vec_env!r}")
         for key in ("n_timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq",
-                    "torch_threads"):
+                    "torch_threads", "eval_seed"):
             value = getattr(self, key)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise AgentConfigError(f"{key} must be an integer >= 1, got {value!r}")
@@ -154,8 +168,9 @@ class AgentConfig:
             section["policy_kwargs"] = format_policy_kwargs(self.policy_kwargs)
         section.update(self.hyperparams)
         own = {k: getattr(self, k) for k in ("algo", "vec_env", "eval_env_id", "eval_freq",
-                                             "eval_episodes", "checkpoint_freq", "torch_threads",
-                                             "seed", "save_replay_buffer")}
+                                             "eval_episodes", "eval_seed", "eval_reward",
+                                             "checkpoint_freq", "torch_threads", "seed",
+                                             "save_replay_buffer")}
         return {self.env_id: section, OWN_SECTION: own}
 
 
@@ -164,8 +179,8 @@ def algo_class(algo: str):
     if algo not in ALGOS:
         raise AgentConfigError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
     from prox_env.extras import require
-    stable_baselines3 = require("stable_baselines3", f"the {algo.upper()} agent")
-    return getattr(stable_baselines3, algo.upper())
+    module, name = ALGO_CLASSES[algo]
+    return getattr(require(module, f"the {algo.upper()} agent"), name)
 
 
 def check_hyperparams(algo: str, hyperparams: dict) -> None:
@@ -178,7 +193,7 @@ def check_hyperparams(algo: str, hyperparams: dict) -> None:
                                    f"remove it from the config")
         if key not in params:
             raise AgentConfigError(f"hyperparams.{key} is not an argument of "
-                                   f"stable_baselines3.{algo.upper()}; allowed: "
+                                   f"{'.'.join(ALGO_CLASSES[algo])}; allowed: "
                                    f"{', '.join(allowed)}")
 
 
@@ -258,8 +273,14 @@ def resolve_policy_kwargs(policy_kwargs: dict) -> dict:
 # --------------------------------------------------------------------------------------
 
 
-def default_config_path(algo: str) -> Path:
-    return CONFIG_DIR / f"{algo}.yaml"
+def default_config_path(name: str) -> Path:
+    """The packaged config ``configs/agents/<name>.yaml``."""
+    return CONFIG_DIR / f"{name}.yaml"
+
+
+def packaged_configs() -> list[str]:
+    """Names of the packaged agent configs."""
+    return sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
 
 
 def _from_zoo(data: dict, path: Path) -> dict:
@@ -307,8 +328,12 @@ def load_agent_config(path=None, *, algo: str | None = None) -> AgentConfig:
             raise AgentConfigError("give a config path or an algorithm")
         path = default_config_path(algo)
     path = Path(path)
+    if not path.is_file() and path.suffix == "" and "/" not in str(path) \
+            and default_config_path(str(path)).is_file():
+        path = default_config_path(str(path))  # a packaged config by name: --config residual
     if not path.is_file():
-        raise AgentConfigError(f"agent config not found: {path}")
+        raise AgentConfigError(f"agent config not found: {path} (packaged: "
+                               f"{', '.join(packaged_configs())})")
     try:
         data = safe_load_yaml(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError:

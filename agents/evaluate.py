@@ -23,20 +23,35 @@ from prox_env.report import markdown_table as markdown_table_
 from prox_env.report import write_csv, write_json
 from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
 
-from .policies import make_policy
+from .envs import make_task_env
+from .policies import PolicySpec, make_policy, resolve_policy, shipped_agents
 
 PAPER_ENV = "prox_env/ProxOpsPaper-v0"
 RANDOM_ENV = "prox_env/ProxOps-v0"
-LEADERBOARD = ("zero", "random", "tsmc", "avftc", "ppo", "sac")
+def leaderboard() -> tuple[str, ...]:
+    """Every policy of the leaderboard: the registered controllers, then the shipped
+    agents."""
+    from prox_env.baselines import controller_names
+    return (*controller_names(), *shipped_agents())
+
+
 HISTORY_KEYS = ("pos_err_m", "att_err_deg")
 
 
-def make_env(env_id: str, env_kwargs: dict | None = None):
-    """``gym.make(env_id, **env_kwargs)`` of a prox_env environment, or a ValueError
-    naming the id (another env, an unknown id) or the bad argument."""
+def make_policy_env(policy: PolicySpec, env_id: str, env_kwargs: dict | None = None):
+    """The env ``policy`` is scored on for the task ``env_id``: the task's own env for a
+    controller, the task with the agent's interface for a trained agent."""
+    return make_env(env_id, env_kwargs, policy_env_id=policy.env_id, interface=policy.interface)
+
+
+def make_env(env_id: str, env_kwargs: dict | None = None, policy_env_id: str | None = None,
+             interface: dict | None = None):
+    """The prox_env environment of task ``env_id`` (:func:`.envs.make_task_env`), or a
+    ValueError naming the id (another env, an unknown id) or the bad argument."""
     from prox_env.env import ProxOpsEnv
     try:
-        env = gym.make(env_id, **(env_kwargs or {}))
+        gym.spec(env_id)
+        env = make_task_env(env_id, env_kwargs, policy_env_id, interface)
     except gym.error.Error as exc:
         raise ValueError(f"env {env_id!r}: {exc}") from None
     except TypeError as exc:  # an unknown env keyword
@@ -115,7 +130,7 @@ def evaluate(specs, *, env_id: str = PAPER_ENV, episodes: int = 1, seed: int = 0
     """
     runners = []  # every env and policy first: a bad spec or a missing extra fails at once
     for spec in specs:
-        env = make_env(env_id, env_kwargs)
+        env = make_policy_env(resolve_policy(spec), env_id, env_kwargs)
         runners.append((spec, env, make_policy(spec, env, seed=seed)))
     summaries, raw = {}, {}
     for spec, env, policy in runners:
@@ -154,13 +169,14 @@ def write_results(out_dir, sections: dict) -> None:
 
 
 def compare(out_dir="results/leaderboard", *, episodes: int = 100, seed: int = 0,
-            policies=LEADERBOARD, progress: bool = True, plots: bool = True) -> dict:
+            policies=None, progress: bool = True, plots: bool = True) -> dict:
     """The leaderboard: every policy on the paper case and on ``episodes`` randomised
     episodes (fixed seeds); tables, results files and (``plots``) plots in ``out_dir``."""
+    policies = leaderboard() if policies is None else tuple(policies)
     if plots:
         from .plots import plot_box, plot_histories
     for spec in policies:  # every policy loads before any episode runs
-        env = make_env(PAPER_ENV)
+        env = make_policy_env(resolve_policy(spec), PAPER_ENV)
         make_policy(spec, env, seed=seed)
         env.close()
     sections, raw_paper, raw_random = {}, {}, {}

@@ -3,8 +3,8 @@
 Policy specs (``prox-env evaluate --policy ...``)::
 
     zero | random | tsmc | avftc     the controller registry, through prox_env.policy_adapter
-    ppo | sac                        the shipped models (agents/models/<algo>/)
-    ppo:PATH | sac:PATH              a run directory of prox-env train or of rl-zoo
+    ppo | sac | tqc | residual ...   the shipped agents (agents/models/<name>/)
+    ALGO:PATH                        a run directory of prox-env train or of rl-zoo
                                      (logs/ppo/prox_env-ProxOps-v0_1), or a model .zip
 
 Each resolves to an object with SB3's ``predict(observation, state=None,
@@ -14,6 +14,7 @@ episode_start=None, deterministic=True) -> (action, state)``.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -101,9 +102,9 @@ def check_env_spec(spec_path, env) -> None:
     """Refuse a model trained on a different observation layout than ``env`` has."""
     if spec_path is None:
         return
-    from prox_env import observation
+    from .envs import observation_layout_of
     spec = json.loads(Path(spec_path).read_text())
-    layout = list(observation.OBSERVATION_LAYOUT)
+    layout = observation_layout_of(env)
     shape = list(env.observation_space.shape)
     if spec.get("observation_layout") != layout or spec.get("observation_shape") != shape:
         raise PolicyLoadError(
@@ -171,18 +172,79 @@ class SB3Policy:
         return action, state
 
 
-def make_policy(spec: str, env, seed: int | None = None):
-    """The policy named by ``spec`` for ``env`` (a single, unwrapped-accessible env)."""
+#: The shipped agents, in leaderboard order (a folder of agents/models/ with model.zip).
+SHIPPED_ORDER = ("ppo", "sac", "tqc", "crossq", "residual")
+
+
+def shipped_agents() -> tuple[str, ...]:
+    """Names of the shipped agents (``--policy NAME``)."""
+    names = [d.name for d in SHIPPED_MODELS.iterdir() if (d / "model.zip").is_file()]
+    return tuple(sorted(names, key=lambda n: (SHIPPED_ORDER.index(n) if n in SHIPPED_ORDER
+                                              else len(SHIPPED_ORDER), n)))
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """A ``--policy`` spec resolved: a controller of the registry, or a trained model
+    (its algorithm, files, the env it was trained on and its interface)."""
+
+    spec: str
+    controller: str | None = None
+    algo: str | None = None
+    path: Path | None = None
+    env_id: str | None = None  # the env the model was trained on (None: the task's own)
+    interface: dict | None = None
+
+    @property
+    def is_agent(self) -> bool:
+        return self.algo is not None
+
+
+def resolve_policy(spec: str) -> PolicySpec:
+    """Parse ``spec``: a registered controller (``avftc``), a shipped agent (``ppo``,
+    ``residual``), or ``ALGO:PATH`` (a run directory or model zip). The files of an
+    agent are located (not loaded) here."""
     from prox_env import baselines
-    algo, _, path = spec.partition(":")
-    if algo in baselines.controller_names() and not path:
-        from prox_env.policy_adapter import ControllerPolicy
-        controller = baselines.make_controller(algo, env.unwrapped.scenario, seed=seed)
-        return ControllerPolicy(controller, env)
-    if algo in ALGOS:
-        path = path or SHIPPED_MODELS / algo
-        model, stats = load_model(algo, path, env=env)
-        return SB3Policy(model, stats, name=spec)
+    name, _, path = spec.partition(":")
+    if not path and name in baselines.controller_names():
+        return PolicySpec(spec, controller=name)
+    if not path and (SHIPPED_MODELS / name / "model.zip").is_file():
+        folder = SHIPPED_MODELS / name
+        algo = saved_algo(folder / "model.zip")
+        if algo is None or algo not in ALGOS:
+            raise PolicyLoadError(f"shipped agent {name}: cannot tell its algorithm from "
+                                  f"{folder / 'model.zip'}")
+        return _agent_spec(spec, algo, folder)
+    if path and name in ALGOS:
+        return _agent_spec(spec, name, Path(path))
     raise PolicyLoadError(f"unknown policy {spec!r}; use one of "
-                          f"{', '.join(baselines.controller_names())}, "
-                          f"ppo, sac, ppo:PATH or sac:PATH")
+                          f"{', '.join(baselines.controller_names())}, a shipped agent "
+                          f"({', '.join(shipped_agents()) or 'none'}), or ALGO:PATH with ALGO "
+                          f"one of {', '.join(ALGOS)}")
+
+
+def _agent_spec(spec: str, algo: str, path: Path) -> PolicySpec:
+    _, _, spec_path = _run_files(path)
+    env_id, interface = None, {}
+    if spec_path is not None:
+        record = json.loads(Path(spec_path).read_text())
+        env_id = record.get("env_id")
+        interface = record.get("interface")
+        if interface is None:  # recorded before interfaces were: derive it
+            from .envs import interface_kwargs
+            interface = interface_kwargs(env_id, record.get("env_kwargs") or {})
+    return PolicySpec(spec, algo=algo, path=path, env_id=env_id, interface=interface)
+
+
+def make_policy(spec: str | PolicySpec, env, seed: int | None = None):
+    """The policy ``spec`` (see :func:`resolve_policy`) for ``env`` (a single env; for an
+    agent, one with the agent's interface: :func:`prox_env.agents.envs.make_task_env`)."""
+    resolved = spec if isinstance(spec, PolicySpec) else resolve_policy(spec)
+    if resolved.controller is not None:
+        from prox_env import baselines
+        from prox_env.policy_adapter import ControllerPolicy
+        controller = baselines.make_controller(resolved.controller, env.unwrapped.scenario,
+                                               seed=seed)
+        return ControllerPolicy(controller, env)
+    model, stats = load_model(resolved.algo, resolved.path, env=env)
+    return SB3Policy(model, stats, name=resolved.spec)

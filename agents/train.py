@@ -316,12 +316,22 @@ def _callbacks(cfg: AgentConfig, out: Path, train_env, eval_env, save_replay_buf
                 train_env.save(str(out / "best" / "vecnormalize.pkl"))
             return True
 
+    class FixedSeedEvalCallback(EvalCallback):
+        """EvalCallback on the same episodes at every evaluation: the evaluation env is
+        reseeded with ``cfg.eval_seed`` first (model selection uses seeds of its own,
+        disjoint from the leaderboard's 0-99 and from any held-out test set)."""
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(cfg.eval_seed)
+            return super()._on_step()
+
     per_env = max(cfg.n_envs, 1)
-    evaluation = EvalCallback(eval_env, callback_on_new_best=SaveNormalizationOnBest(),
-                              n_eval_episodes=cfg.eval_episodes,
-                              eval_freq=max(cfg.eval_freq // per_env, 1),
-                              log_path=str(out / "eval"), best_model_save_path=str(out / "best"),
-                              deterministic=True, verbose=0)
+    evaluation = FixedSeedEvalCallback(
+        eval_env, callback_on_new_best=SaveNormalizationOnBest(),
+        n_eval_episodes=cfg.eval_episodes, eval_freq=max(cfg.eval_freq // per_env, 1),
+        log_path=str(out / "eval"), best_model_save_path=str(out / "best"),
+        deterministic=True, verbose=0)
     checkpoints = CheckpointCallback(save_freq=max(cfg.checkpoint_freq // per_env, 1),
                                      save_path=str(out / "checkpoints"), name_prefix=cfg.algo,
                                      save_vecnormalize=True,

@@ -85,12 +85,12 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from prox_env.agents.evaluate import LEADERBOARD, compare, markdown_table
+    from prox_env.agents.evaluate import compare, leaderboard, markdown_table
     from prox_env.report import prepare_output_dir
     out = prepare_output_dir(args.out or DEFAULT_COMPARE_OUT, force=args.force,
                              default=args.out is None)
     sections = compare(out, episodes=args.episodes, seed=args.seed,
-                       policies=tuple(args.policy or LEADERBOARD), plots=not args.no_plots)
+                       policies=tuple(args.policy or leaderboard()), plots=not args.no_plots)
     print(markdown_table(sections["paper"], title="Paper case (ProxOpsPaper-v0)"))
     print()
     print(markdown_table(sections["randomised"],

@@ -142,6 +142,10 @@ OPTION_NAMES = tuple(f.name for f in dataclasses.fields(EnvOptions))
 #: The options that describe the episode distribution rather than the task: an env of
 #: the fixed paper case takes every other option of a training env unchanged.
 DISTRIBUTION_OPTIONS = ("randomization",)
+#: The options that make a policy's interface to the env (what its observations mean and
+#: what its actions do), as opposed to the task it is scored on: a policy is evaluated on
+#: any task with its own interface.
+INTERFACE_OPTIONS = ("observation", "action_filter_s", "action_scale")
 
 
 def fixed_case_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
