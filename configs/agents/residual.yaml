@@ -35,4 +35,4 @@ prox_env:
   eval_reward: training              # rank by the training reward (accuracy, fuel, smoothness)
   checkpoint_freq: 500000
   torch_threads: 1
-  seed: 0
+  seed: 7000000                      # training episodes: generators seeded 7,000,000+ (disjoint from any evaluation)
