@@ -21,7 +21,7 @@ import prox_env  # noqa: F401
 from prox_env.control import ControllerDiverged
 from prox_env.report import markdown_table as markdown_table_
 from prox_env.report import write_csv, write_json
-from prox_env.scoring import METRIC_KEYS, METRIC_LABELS
+from prox_env.scoring import METRIC_KEYS, METRIC_LABELS, SmoothnessTracker
 
 from .envs import make_task_env
 from .policies import PolicySpec, make_policy, resolve_policy, shipped_agents
@@ -75,23 +75,29 @@ class EpisodeResult:
 def run_episode(env, policy, seed: int, record: bool = False) -> EpisodeResult:
     """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``.
 
-    A controller whose adaptive estimates escape (:class:`ControllerDiverged`) ends its
+    ``metrics`` holds the Table 3 indices (``METRIC_KEYS``) and the smoothness / safety
+    indices (``SMOOTHNESS_KEYS``: sign-flip rate, mean |Δu|, minimum separation). A
+    controller whose adaptive estimates escape (:class:`ControllerDiverged`) ends its
     episode with status ``"controller_diverged"``, no success, and the indices of the
     state it had reached.
     """
     obs, info = env.reset(seed=seed)
+    base = env.unwrapped
+    tracker = SmoothnessTracker(1, base.limits, base.control_period, base.scenario.integration.tf)
     total, start = 0.0, True
     hist = {k: [] for k in ("t", *HISTORY_KEYS, "torque_norm", "force_norm")} if record else {}
+    status = None
     while True:
         try:
             action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
         except ControllerDiverged:
             metrics = {k: float(info[k]) for k in METRIC_KEYS}
-            return EpisodeResult(total, False, "controller_diverged", metrics,
-                                 {k: np.asarray(v) for k, v in hist.items()})
+            status = "controller_diverged"
+            break
         start = False
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
+        tracker.update(np.asarray(info["u_applied"])[None, :])
         if record:
             hist["t"].append(info["t"])
             for k in HISTORY_KEYS:
@@ -100,24 +106,38 @@ def run_episode(env, policy, seed: int, record: bool = False) -> EpisodeResult:
             hist["torque_norm"].append(float(np.linalg.norm(u[:3])))
             hist["force_norm"].append(float(np.linalg.norm(u[3:])))
         if terminated or truncated:
+            metrics = dict(info["metrics"])
+            status = info["status"]
             break
+    metrics.update(tracker.result(0), min_separation_m=float(info["min_separation_m"]))
     history = {k: np.asarray(v) for k, v in hist.items()}
-    return EpisodeResult(total, bool(info["is_success"]), info["status"], dict(info["metrics"]),
-                         history)
+    success = status != "controller_diverged" and bool(info.get("is_success", False))
+    return EpisodeResult(total, success, status, metrics, history)
+
+
+#: summary key -> (how it aggregates the episodes, the per-episode key)
+SUMMARY_OF_SMOOTHNESS = {"sign_flip_rate": "median", "mean_abs_delta_u": "median",
+                         "min_separation_m": "min"}
 
 
 def summarise(results: list[EpisodeResult]) -> dict:
-    """Per-policy summary: returns, success rate, and the indices (median / p90)."""
+    """Per-policy summary: returns, success rate, collisions, the Table 3 indices (median
+    / p90), the smoothness indices (medians) and the minimum separation (over every
+    episode)."""
     returns = np.array([r.episode_return for r in results])
     out = {"episodes": len(results), "return_mean": float(returns.mean()),
            "return_std": float(returns.std()),
            "success_rate": float(np.mean([r.success for r in results])),
+           "collisions": int(sum(r.status == "collision" for r in results)),
            "statuses": {s: sum(r.status == s for r in results)
                         for s in sorted({r.status for r in results})}}
     table = np.array([[r.metrics[k] for k in METRIC_KEYS] for r in results])
     for i, key in enumerate(METRIC_KEYS):
         out[key] = float(np.median(table[:, i]))
     out["p90"] = {k: float(np.percentile(table[:, i], 90)) for i, k in enumerate(METRIC_KEYS)}
+    for key, how in SUMMARY_OF_SMOOTHNESS.items():
+        values = np.array([r.metrics[key] for r in results])
+        out[key] = float(np.median(values) if how == "median" else np.min(values))
     return out
 
 
@@ -141,17 +161,22 @@ def evaluate(specs, *, env_id: str = PAPER_ENV, episodes: int = 1, seed: int = 0
 
 
 def markdown_table(summaries: dict, title: str = "") -> str:
-    """One row per policy: return, success and the Table 3 indices."""
-    heads = ["policy", "return (mean ± std)", "success",
-             *(f"{METRIC_LABELS[k][1]} {METRIC_LABELS[k][2]}" for k in METRIC_KEYS)]
+    """One row per policy: return, success, collisions, the Table 3 indices and the
+    smoothness indices (sign-flip rate, mean |Δu|, minimum separation)."""
+    heads = ["policy", "return (mean ± std)", "success", "collisions",
+             *(f"{METRIC_LABELS[k][1]} {METRIC_LABELS[k][2]}" for k in METRIC_KEYS),
+             "sign flips", "mean abs Δu", "min sep. m"]
     rows = [[name, f"{s['return_mean']:.2f} ± {s['return_std']:.2f}",
-             f"{100 * s['success_rate']:.0f} %", *(f"{s[k]:.4g}" for k in METRIC_KEYS)]
+             f"{100 * s['success_rate']:.0f} %", str(s.get("collisions", 0)),
+             *(f"{s[k]:.4g}" for k in METRIC_KEYS),
+             f"{s['sign_flip_rate']:.3f}", f"{s['mean_abs_delta_u']:.3g}",
+             f"{s['min_separation_m']:.3g}"]
             for name, s in summaries.items()]
     return markdown_table_(heads, rows, title=title)
 
 
 CSV_HEADER = ("section", "policy", "statistic", *METRIC_KEYS, "return_mean", "return_std",
-              "success_rate")
+              "success_rate", "collisions", *SUMMARY_OF_SMOOTHNESS)
 
 
 def write_results(out_dir, sections: dict) -> None:
@@ -162,7 +187,8 @@ def write_results(out_dir, sections: dict) -> None:
     rows = []
     for section, summaries in sections.items():
         for name, s in summaries.items():
-            common = [s["return_mean"], s["return_std"], s["success_rate"]]
+            common = [s["return_mean"], s["return_std"], s["success_rate"], s["collisions"],
+                      *(s[k] for k in SUMMARY_OF_SMOOTHNESS)]
             rows.append([section, name, "median", *[s[k] for k in METRIC_KEYS], *common])
             rows.append([section, name, "p90", *[s["p90"][k] for k in METRIC_KEYS], *common])
     write_csv(out / "results.csv", CSV_HEADER, rows)
@@ -174,7 +200,7 @@ def compare(out_dir="results/leaderboard", *, episodes: int = 100, seed: int = 0
     episodes (fixed seeds); tables, results files and (``plots``) plots in ``out_dir``."""
     policies = leaderboard() if policies is None else tuple(policies)
     if plots:
-        from .plots import plot_box, plot_histories
+        from .plots import plot_box, plot_dominance, plot_histories
     for spec in policies:  # every policy loads before any episode runs
         env = make_policy_env(resolve_policy(spec), PAPER_ENV)
         make_policy(spec, env, seed=seed)
@@ -195,4 +221,58 @@ def compare(out_dir="results/leaderboard", *, episodes: int = 100, seed: int = 0
     if plots:
         plot_histories(raw_paper, Path(out_dir) / "paper_histories.png")
         plot_box(raw_random, Path(out_dir) / "randomised_boxplots.png")
+        plot_dominance(raw_random, Path(out_dir) / "dominance.png")
     return sections
+
+
+# --------------------------------------------------------------------------------------
+# Robustness: every policy on variants of the randomised task it was not trained on
+# --------------------------------------------------------------------------------------
+
+#: The held-out evaluation seeds of the robustness table and the README's tables:
+#: disjoint from training (7,000,000+), model selection (1,000,000+) and the leaderboard
+#: (0-99).
+HELD_OUT_SEED = 100_000
+#: variant name -> env keyword arguments on top of the randomised task (ProxOps-v0).
+ROBUSTNESS_VARIANTS = {
+    "nominal": {},
+    "disturbance x3": {"scenario_overrides": {"disturbance.scale": 3.0}},
+    "inertia U[1.3, 1.6]": {"randomization": {"inertia_factor": (1.3, 1.6)}},
+    "control period 0.5 s": {"control_period": 0.5},
+    "control period 2 s": {"control_period": 2.0},
+    "actuators 50 %": {"scenario_overrides": {"actuators.torque_max": 0.005,
+                                              "actuators.force_max": 2.835}},
+}
+
+
+def robustness(policies=None, *, episodes: int = 100, seed: int = HELD_OUT_SEED,
+               variants: dict | None = None, progress: bool = True) -> dict:
+    """{variant: {policy: summary}} over ``episodes`` randomised episodes per variant
+    (seeds ``seed`` ... ``seed + episodes - 1``, the same for every policy)."""
+    policies = leaderboard() if policies is None else tuple(policies)
+    variants = ROBUSTNESS_VARIANTS if variants is None else variants
+    out = {}
+    items = list(variants.items())
+    if progress:
+        from tqdm import tqdm
+        items = tqdm(items, desc="robustness", unit="variant")
+    for name, kwargs in items:
+        out[name], _ = evaluate(policies, env_id=RANDOM_ENV, episodes=episodes, seed=seed,
+                                env_kwargs=dict(kwargs))
+    return out
+
+
+def robustness_table(results: dict) -> str:
+    """Rows: policies; columns: variants; cells: success (collisions), median ‖a‖, Δv."""
+    variants = list(results)
+    policies = list(next(iter(results.values()))) if results else []
+    heads = ["policy", *variants]
+    rows = []
+    for p in policies:
+        cells = [p]
+        for v in variants:
+            s = results[v][p]
+            cells.append(f"{100 * s['success_rate']:.0f} % ({s['collisions']}), "
+                         f"{s['pos_err_m']:.3g} m, {s['delta_v_mps']:.3g} m/s")
+        rows.append(cells)
+    return markdown_table_(heads, rows)

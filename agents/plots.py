@@ -78,3 +78,43 @@ def plot_box(raw_random: dict, out_png) -> None:
     fig.tight_layout()
     fig.savefig(out_png)
     plt.close(fig)
+
+
+def plot_dominance(raw: dict, out_png, reference: str = "avftc",
+                   title: str = "Final position error against Δv (randomised episodes)") -> bool:
+    """Every policy as a cloud of episodes (Δv, final ‖a‖) with its median marked, and
+    the region that dominates ``reference`` (less Δv AND a smaller error than its
+    medians) shaded: a point there beats the classical controller on both at once."""
+    if reference not in raw:
+        return False
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
+    ref = raw[reference]
+    ref_dv = float(np.median([r.metrics["delta_v_mps"] for r in ref]))
+    ref_pos = float(np.median([r.metrics["pos_err_m"] for r in ref]))
+    lowest = ref_pos
+    for i, (name, results) in enumerate(raw.items()):
+        dv = np.array([r.metrics["delta_v_mps"] for r in results])
+        pos = np.array([r.metrics["pos_err_m"] for r in results])
+        if np.isfinite(pos).any():
+            lowest = min(lowest, float(np.nanmin(pos)))
+        colour = f"C{i % 10}"
+        ax.scatter(dv, pos, s=8, alpha=0.35, color=colour)
+        ax.scatter([np.median(dv)], [np.median(pos)], s=90, marker="D", color=colour,
+                   edgecolor="k", zorder=5, label=f"{name} (median)")
+    ax.set_yscale("log")
+    ax.fill_between([0.0, ref_dv], [1e-6, 1e-6], [ref_pos, ref_pos], color="tab:green",
+                    alpha=0.12, label=f"dominates {reference}: less Δv and a smaller error")
+    ax.axvline(ref_dv, color="tab:green", lw=0.8, ls="--")
+    ax.axhline(ref_pos, color="tab:green", lw=0.8, ls="--")
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=max(lowest / 3.0, 1e-6))
+    ax.set_xlabel("Δv (m/s)")
+    ax.set_ylabel("final position error ‖a(t_f)‖ (m)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(out_png)
+    plt.close(fig)
+    return True

@@ -135,6 +135,8 @@ def load_model(algo: str, path, env=None):
     """(SB3 model, VecNormalize statistics or None) from a run directory or zip."""
     from .config import algo_class
     cls = algo_class(algo)  # a missing [rl] extra fails here, before any file is read
+    import torch
+    torch.set_num_threads(1)  # inference of small MLPs: threads only contend (measured 3.8x)
     from stable_baselines3.common.vec_env import VecNormalize
 
     zip_path, stats_path, spec_path = _run_files(path)

@@ -10,6 +10,7 @@ from prox_env.agents.config import ALGOS
 DEFAULT_EVALUATE_OUT = "results/evaluate"
 NON_FINITE = "non_finite"
 DEFAULT_COMPARE_OUT = "results/leaderboard"
+DEFAULT_ROBUSTNESS_OUT = "results/robustness"
 
 
 def cmd_train(args) -> int:
@@ -100,6 +101,24 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_robustness(args) -> int:
+    from prox_env.agents.evaluate import robustness, robustness_table, write_results
+    from prox_env.report import prepare_output_dir
+    out = prepare_output_dir(args.out or DEFAULT_ROBUSTNESS_OUT, force=args.force,
+                             default=args.out is None)
+    results = robustness(tuple(args.policy) if args.policy else None, episodes=args.episodes,
+                         seed=args.seed)
+    write_results(out, results)
+    table = robustness_table(results)
+    (out / "robustness.md").write_text(
+        f"Success (collisions), median ||a(t_f)||, median Δv over {args.episodes} randomised "
+        f"episodes per variant, seeds {args.seed}..{args.seed + args.episodes - 1}.\n\n"
+        + table + "\n", encoding="utf-8")
+    print(table)
+    print(f"results.json, results.csv, robustness.md in {out}", file=sys.stderr)
+    return 0
+
+
 def add_subcommands(add) -> None:
     """Add train / evaluate / compare; ``add(name, help=...)`` makes a subparser."""
     from argparse import BooleanOptionalAction
@@ -164,3 +183,15 @@ def add_subcommands(add) -> None:
     cmp_.add_argument("--force", action="store_true", help="write over the results in --out")
     cmp_.add_argument("--no-plots", action="store_true", help="write no plots")
     cmp_.set_defaults(func=cmd_compare)
+
+    rob = add("robustness", help="every policy on variants of the randomised task "
+                                  "(disturbance x3, inertia outside the training range, "
+                                  "control periods, weaker actuators)")
+    rob.add_argument("--episodes", type=positive_int, default=100)
+    rob.add_argument("--seed", type=int, default=100_000,
+                     help="first held-out seed (default 100000: disjoint from training, "
+                          "selection and the leaderboard)")
+    rob.add_argument("--policy", action="append", help="policies (default: the leaderboard)")
+    rob.add_argument("--out", help=f"output folder (default {DEFAULT_ROBUSTNESS_OUT})")
+    rob.add_argument("--force", action="store_true", help="write over the results in --out")
+    rob.set_defaults(func=cmd_robustness)

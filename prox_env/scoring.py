@@ -355,3 +355,81 @@ def episode_return(eta, xi_rel, u_applied, limits, control_period,
         total += progress_potential(eta[k + 1], xi_rel[k + 1], rw) - progress_potential(
             eta[k], xi_rel[k], rw)
     return total
+
+
+# ======================================================================================
+# Smoothness and safety of a policy's applied wrench (scored, not rewarded)
+# ======================================================================================
+
+#: A channel's sign change counts as a flip only while both values are above this
+#: fraction of its limit (0.1 %): a wrench fading to zero through noise does not flip.
+SIGN_FLIP_DEADBAND = 1e-3
+#: The window (s) at the end of an episode over which the sign-flip rate is measured:
+#: the hold phase, where a smooth controller's command fades and a chattering one keeps
+#: switching.
+SIGN_FLIP_WINDOW_S = 100.0
+#: The per-episode smoothness / safety indices, beside METRIC_KEYS.
+SMOOTHNESS_KEYS = ("sign_flip_rate", "mean_abs_delta_u", "min_separation_m")
+
+
+class SmoothnessTracker:
+    """Streaming smoothness indices of the applied wrench of ``n`` episodes at once
+    (one row each), fed one control step at a time:
+
+    * ``sign_flip_rate``: the fraction of the control steps of the last
+      :data:`SIGN_FLIP_WINDOW_S` seconds at which any channel of the applied wrench
+      changes sign while above :data:`SIGN_FLIP_DEADBAND` of its limit (before and after);
+    * ``mean_abs_delta_u``: the mean of |u_k − u_{k−1}| / limit over the episode's steps
+      and the six channels.
+
+    The window is the steps whose start time is within ``window_s`` of t_f; an episode
+    that ends earlier (a collision) is measured over its own last ``window_s``.
+    """
+
+    def __init__(self, n: int, limits, control_period: float, tf: float, *,
+                 deadband: float = SIGN_FLIP_DEADBAND, window_s: float = SIGN_FLIP_WINDOW_S):
+        self.limits = np.asarray(limits, dtype=float)
+        self.deadband = float(deadband)
+        self.window = max(1, int(round(window_s / float(control_period))))
+        self.n = n
+        self.reset(np.ones(n, dtype=bool))
+
+    def reset(self, rows: np.ndarray) -> None:
+        """Start new episodes on ``rows`` (bool mask or indices)."""
+        if not hasattr(self, "_prev"):
+            self._prev = np.zeros((self.n, 6))
+            self._steps = np.zeros(self.n, dtype=np.int64)
+            self._abs_sum = np.zeros(self.n)
+            self._flips = [[] for _ in range(self.n)]
+        idx = np.flatnonzero(rows) if np.asarray(rows).dtype == bool else np.asarray(rows)
+        self._prev[idx] = 0.0
+        self._steps[idx] = 0
+        self._abs_sum[idx] = 0.0
+        for i in idx:
+            self._flips[i] = []
+
+    def update(self, u_applied: np.ndarray, rows: np.ndarray | None = None) -> None:
+        """Add one control step's applied wrench (n, 6) for ``rows`` (default: all)."""
+        u = np.asarray(u_applied, dtype=float).reshape(-1, 6)
+        idx = np.arange(self.n) if rows is None else (
+            np.flatnonzero(rows) if np.asarray(rows).dtype == bool else np.asarray(rows))
+        frac, prev = u[idx] / self.limits, self._prev[idx] / self.limits
+        started = self._steps[idx] > 0
+        big = (np.abs(frac) > self.deadband) & (np.abs(prev) > self.deadband)
+        flip = np.any(big & (np.sign(frac) != np.sign(prev)), axis=1) & started
+        self._abs_sum[idx] += np.where(started, np.abs(frac - prev).sum(axis=1), 0.0)
+        for j, i in enumerate(idx):
+            window = self._flips[i]
+            window.append(bool(flip[j]))
+            if len(window) > self.window:
+                window.pop(0)
+        self._prev[idx] = u[idx]
+        self._steps[idx] += 1
+
+    def result(self, i: int) -> dict:
+        """The indices of row i's episode so far."""
+        steps = int(self._steps[i])
+        window = self._flips[i]
+        return {"sign_flip_rate": float(np.mean(window)) if window else 0.0,
+                "mean_abs_delta_u": float(self._abs_sum[i] / (6 * (steps - 1))) if steps > 1
+                else 0.0}
