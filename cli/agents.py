@@ -119,6 +119,36 @@ def cmd_robustness(args) -> int:
     return 0
 
 
+def cmd_campaign(args) -> int:
+    from prox_env.agents.campaign import CampaignInterrupted, load_campaign, run_campaign
+    from prox_env.report import prepare_output_dir
+
+    from . import EXIT_INTERRUPTED
+    campaign = load_campaign(args.campaign)
+    if args.resume:
+        if not args.out:
+            raise ValueError("--resume needs --out DIR, the folder of the campaign to continue")
+        out = args.out
+    else:
+        out = prepare_output_dir(args.out or f"results/campaigns/{campaign.name}",
+                                 force=args.force, default=args.out is None)
+    try:
+        result = run_campaign(campaign, out, backend=args.backend, address=args.address,
+                              workers=args.workers, resume=args.resume,
+                              progress=not args.no_progress, plots=not args.no_plots)
+    except CampaignInterrupted as exc:
+        if args.debug:
+            raise
+        print(f"prox-env campaign: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    from prox_env.agents.campaign import summary_markdown
+    print(summary_markdown(result["summary"], campaign))
+    print(f"{result['episodes_run']} episodes in {result['wall_time_s']:.1f} s "
+          f"({result['episodes_per_s']:.0f} episodes/s, backend {args.backend}); "
+          f"{', '.join(result['files'].values())}", file=sys.stderr)
+    return 0
+
+
 def add_subcommands(add) -> None:
     """Add train / evaluate / compare; ``add(name, help=...)`` makes a subparser."""
     from argparse import BooleanOptionalAction
@@ -195,3 +225,19 @@ def add_subcommands(add) -> None:
     rob.add_argument("--out", help=f"output folder (default {DEFAULT_ROBUSTNESS_OUT})")
     rob.add_argument("--force", action="store_true", help="write over the results in --out")
     rob.set_defaults(func=cmd_robustness)
+
+    camp = add("campaign", help="a Monte-Carlo campaign: policies x a grid of scenario "
+                                "variants x episodes, local or on Ray")
+    camp.add_argument("campaign", help="campaign YAML (or a packaged name, e.g. robustness_grid)")
+    camp.add_argument("--backend", choices=("local", "ray"), default="local",
+                      help="local: the batched vector env in this process; ray: Ray tasks")
+    camp.add_argument("--address", help="join this Ray cluster (default: a local Ray)")
+    camp.add_argument("--workers", type=positive_int,
+                      help="Ray workers of a local Ray (default: the cores)")
+    camp.add_argument("--out", help="campaign folder (default results/campaigns/<name>)")
+    camp.add_argument("--resume", action="store_true",
+                      help="continue the campaign in --out: run only the missing chunks")
+    camp.add_argument("--force", action="store_true", help="write over the results in --out")
+    camp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    camp.add_argument("--no-plots", action="store_true", help="write no plots")
+    camp.set_defaults(func=cmd_campaign)
