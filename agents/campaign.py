@@ -394,8 +394,7 @@ def run_ray(campaign: Campaign, chunks: Sequence[Chunk], on_done, *, address: st
     this process as they arrive, so none is lost or duplicated."""
     from prox_env.extras import require
     ray = require("ray", "--backend ray")
-    env_vars = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-                "RAY_AUTH_MODE": "disabled"}
+    env_vars = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     if PID_DIR_ENV in os.environ:
         env_vars[PID_DIR_ENV] = os.environ[PID_DIR_ENV]
     started_here = not ray.is_initialized()

@@ -1,0 +1,117 @@
+"""Campaigns: identical rows whatever the backend and the number of workers, a killed
+Ray worker's task retried with no episode lost or duplicated, Ctrl-C keeps the finished
+chunks and --resume runs only the missing ones."""
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from prox_env.agents import campaign as camp
+from prox_env.agents.campaign import Campaign, load_campaign, run_campaign
+from prox_env.validation import ConfigError
+
+SMALL = dict(name="small", policies=("avftc", "zero"), episodes=4, seed=3,
+             grid={"disturbance.scale": [0.0, 3.0]},
+             env_kwargs={"tf": 120.0, "scenario_overrides": {"controllers.gamma_schedule.mode": "fixed"}})
+KEYS = ("policy", "cell", "episode", "seed", "status", "success", "return", "pos_err_m",
+        "att_err_deg", "delta_v_mps", "sign_flip_rate", "min_separation_m")
+
+
+def table(result):
+    return [tuple(r[k] for k in KEYS) for r in result["rows"]]
+
+
+@pytest.fixture(scope="module")
+def local_rows(tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    return table(run_campaign(Campaign(**SMALL), out, progress=False, plots=False))
+
+
+def test_rows_are_deterministic_and_complete(local_rows, tmp_path):
+    assert len(local_rows) == 2 * 2 * 4
+    assert len({(r[0], r[1], r[2]) for r in local_rows}) == len(local_rows)  # no duplicate
+    # the same seeds for every policy in a cell, different ones across cells
+    seeds = {(r[1], r[2]): r[3] for r in local_rows if r[0] == "avftc"}
+    assert seeds == {(r[1], r[2]): r[3] for r in local_rows if r[0] == "zero"}
+    assert len(set(seeds.values())) == len(seeds)
+    # smaller chunks: the same rows (a chunk's rows depend on the chunk alone)
+    again = run_campaign(Campaign(**{**SMALL, "chunk_episodes": 1}), tmp_path, progress=False,
+                         plots=False)
+    assert table(again) == local_rows
+
+
+def test_ray_backend_gives_the_same_rows_with_a_killed_worker(local_rows, tmp_path, monkeypatch):
+    pytest.importorskip("ray")
+    pid_dir = tmp_path / "pids"
+    pid_dir.mkdir()
+    monkeypatch.setenv(camp.PID_DIR_ENV, str(pid_dir))
+    killed = []
+
+    def killer():  # kill the first worker that starts a chunk, once, mid-chunk
+        deadline = time.time() + 120
+        while time.time() < deadline and not killed:
+            pids = list(pid_dir.glob("*.pid"))
+            if pids:
+                time.sleep(0.3)
+                pid = int(pids[0].read_text())
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append((pids[0].name, pid))
+                except ProcessLookupError:
+                    pass
+            time.sleep(0.05)
+
+    thread = threading.Thread(target=killer, daemon=True)
+    thread.start()
+    result = run_campaign(Campaign(**SMALL), tmp_path / "ray", backend="ray", workers=2,
+                          progress=False, plots=False)
+    thread.join(timeout=5)
+    assert killed, "no worker was killed: the fault was not exercised"
+    assert table(result) == local_rows  # nothing lost, nothing duplicated, same values
+
+
+def test_ctrl_c_keeps_finished_chunks_and_resume_runs_the_rest(local_rows, tmp_path, monkeypatch):
+    calls = []
+    real = camp.run_chunk
+
+    def interrupting(campaign, chunk):
+        calls.append(chunk.key)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(campaign, chunk)
+
+    monkeypatch.setattr(camp, "run_chunk", interrupting)
+    out = tmp_path / "c"
+    with pytest.raises(camp.CampaignInterrupted, match="--resume"):
+        run_campaign(Campaign(**SMALL), out, progress=False, plots=False)
+    assert len(list((out / "chunks").glob("*.csv"))) == 2
+    monkeypatch.setattr(camp, "run_chunk", real)
+    ran = []
+    monkeypatch.setattr(camp, "run_chunk", lambda c, k: ran.append(k.key) or real(c, k))
+    result = run_campaign(Campaign(**SMALL), out, resume=True, progress=False, plots=False)
+    assert len(ran) == len(camp.plan(Campaign(**SMALL))) - 2  # only the missing ones
+    assert table(result) == local_rows
+    with pytest.raises(ConfigError, match="another campaign"):
+        run_campaign(Campaign(**{**SMALL, "seed": 4}), out, resume=True, progress=False)
+
+
+def test_campaign_files_are_checked_before_running(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("policies: [avftc]\ngrid: {no.such.field: [1]}\nepisodes: 2\n")
+    with pytest.raises(ConfigError, match="no.such.field"):
+        load_campaign(bad)
+    bad.write_text("policies: [pid]\ngrid: {}\nepisodes: 2\n")
+    with pytest.raises(ValueError, match="unknown policy 'pid'"):
+        load_campaign(bad)
+    bad.write_text("policies: [avftc]\ngrid: {disturbance.scale: [-1.0]}\nepisodes: 2\n")
+    with pytest.raises(ConfigError, match="disturbance.scale"):
+        load_campaign(bad)
+    assert load_campaign("robustness_grid").episodes * 16 * 3 >= 10_000
+    assert camp.wilson_interval(0, 10)[0] == pytest.approx(0.0, abs=1e-12)
+    assert camp.wilson_interval(10, 10)[1] == pytest.approx(1.0)
+    lo, hi = camp.wilson_interval(50, 100)
+    assert lo < 0.5 < hi and hi - lo == pytest.approx(0.19, abs=0.01)
