@@ -149,6 +149,20 @@ def cmd_campaign(args) -> int:
     return 0
 
 
+def cmd_tune(args) -> int:
+    from prox_env.agents.tune import load_sweep, run_sweep
+    from prox_env.report import prepare_output_dir
+    sweep = load_sweep(args.sweep)
+    out = prepare_output_dir(args.out or f"results/sweeps/{sweep.name}", force=args.force,
+                             default=args.out is None)
+    result = run_sweep(sweep, out, backend=args.backend, address=args.address, trials=args.trials)
+    print(f"best {sweep.metric} ({sweep.direction}) = {result['best_value']:.6g} with "
+          f"{json.dumps(result['best_params'])}")
+    print(f"{len(result['trials'])} trials; {', '.join(result['files'].values())}",
+          file=sys.stderr)
+    return 0
+
+
 def add_subcommands(add) -> None:
     """Add train / evaluate / compare; ``add(name, help=...)`` makes a subparser."""
     from argparse import BooleanOptionalAction
@@ -241,3 +255,13 @@ def add_subcommands(add) -> None:
     camp.add_argument("--no-progress", action="store_true", help="no progress bar")
     camp.add_argument("--no-plots", action="store_true", help="write no plots")
     camp.set_defaults(func=cmd_campaign)
+
+    tun = add("tune", help="an Optuna sweep of controller gains or agent hyperparameters, "
+                           "local or on Ray Tune")
+    tun.add_argument("sweep", help="sweep YAML (or a packaged name, e.g. avftc_fuel)")
+    tun.add_argument("--backend", choices=("local", "ray"), default="local")
+    tun.add_argument("--address", help="join this Ray cluster (default: a local Ray)")
+    tun.add_argument("--trials", type=positive_int, help="override the sweep's trial count")
+    tun.add_argument("--out", help="sweep folder (default results/sweeps/<name>)")
+    tun.add_argument("--force", action="store_true", help="write over the results in --out")
+    tun.set_defaults(func=cmd_tune)

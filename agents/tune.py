@@ -1,0 +1,351 @@
+"""Sweeps with Optuna: controller gains and agent hyperparameters, locally or on Ray Tune.
+
+    prox-env tune SWEEP.yaml [--backend local|ray] [--address ADDR] [--trials N] [--out DIR]
+
+A sweep file names what to tune (``kind``), a search space, an objective and a budget::
+
+    name: avftc_fuel                  # AVFTC gains: least Δv with >= 95 % success
+    kind: controller
+    policy: avftc
+    task: prox_env/ProxOps-v0
+    episodes: 40                      # per trial, seeds seed .. seed + episodes - 1
+    seed: 200000                      # held-out from the leaderboard and the tests
+    trials: 20
+    space:                            # dotted scenario paths (the controllers' gains)
+      controllers.avftc.rho: {low: 10.0, high: 200.0, log: true}
+      controllers.avftc.l: {low: 0.5, high: 5.0, log: true, broadcast: 6}
+    objective: {minimize: delta_v_mps, subject_to: {success_rate: 0.95}}
+
+    name: ppo_lr                      # agent hyperparameters (rl-zoo's tuner, in short)
+    kind: agent
+    config: ppo_v1                    # the base agent config (a path or a packaged name)
+    n_timesteps: 200000               # training budget per trial
+    episodes: 10                      # evaluation episodes (the config's selection seeds)
+    trials: 12
+    space:
+      learning_rate: {low: 1.0e-5, high: 1.0e-3, log: true}
+      gamma: {choices: [0.99, 0.995, 0.999]}
+    objective: {maximize: return_mean}
+
+A space entry is a float range (``low``, ``high``, optional ``log``), an integer range
+(``int: true``) or a list of ``choices``; ``broadcast: n`` repeats the value n times (a
+diagonal gain). The objective is a summary key of ``prox-env evaluate`` (``delta_v_mps``,
+``pos_err_m``, ``return_mean``, ``success_rate``, ...) to minimise or maximise;
+``subject_to`` lower bounds turn a trial that misses them into a penalised one (its
+objective is the worst value seen, plus the shortfall).
+
+The study is saved (local: ``study.db``, an Optuna SQLite storage; ray: Ray Tune's
+results folder ``ray/``), and every trial in ``trials.csv``. The best configuration is
+written as a file the other commands accept: for controllers ``best_scenario.yaml`` (a
+scenario overlay; ``prox-env campaign`` and ``evaluate --env-kwargs`` take it) and
+``best_campaign.yaml``; for agents ``best_config.yaml`` (``prox-env train --config``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from prox_env.validation import ConfigError
+
+KINDS = ("controller", "agent")
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep (module docstring)."""
+
+    name: str
+    kind: str
+    space: dict
+    objective: dict
+    trials: int = 20
+    episodes: int = 20
+    seed: int = 200_000
+    task: str = "prox_env/ProxOps-v0"
+    policy: str = "avftc"
+    scenario: str = "paper_tf600"
+    config: str | None = None
+    n_timesteps: int = 100_000
+    sampler_seed: int = 0
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ConfigError(f"kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        if not isinstance(self.space, dict) or not self.space:
+            raise ConfigError("space must be a non-empty mapping of parameter -> range")
+        for name, spec in self.space.items():
+            if not isinstance(spec, dict) or not ({"low", "high"} <= set(spec) or "choices" in spec):
+                raise ConfigError(f"space.{name} must have low and high, or choices, got {spec!r}")
+            if "choices" not in spec and not spec["low"] < spec["high"]:
+                raise ConfigError(f"space.{name}: low must be < high, got {spec!r}")
+        keys = set(self.objective) - {"minimize", "maximize", "subject_to"}
+        if keys or len({"minimize", "maximize"} & set(self.objective)) != 1:
+            raise ConfigError(f"objective must have one of minimize / maximize (and optionally "
+                              f"subject_to), got {self.objective!r}")
+        for key in ("trials", "episodes", "n_timesteps"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"{key} must be an integer >= 1, got {v!r}")
+        if self.kind == "agent" and not self.config:
+            raise ConfigError("kind agent needs config: the base agent config")
+
+    @property
+    def metric(self) -> str:
+        return self.objective.get("minimize") or self.objective["maximize"]
+
+    @property
+    def direction(self) -> str:
+        return "minimize" if "minimize" in self.objective else "maximize"
+
+
+def load_sweep(path) -> Sweep:
+    from prox_env.config import safe_load_yaml
+    path = Path(path)
+    if not path.is_file():
+        from importlib import resources
+        packaged = Path(str(resources.files("prox_env.configs") / "sweeps" / f"{path.stem}.yaml"))
+        if "/" not in str(path) and packaged.is_file():
+            path = packaged
+        else:
+            raise ConfigError(f"sweep file not found: {path}")
+    data = safe_load_yaml(path.read_text(encoding="utf-8"))
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: a sweep file must hold a mapping")
+    data.setdefault("name", path.stem)
+    unknown = sorted(set(data) - set(Sweep.__dataclass_fields__))
+    if unknown:
+        raise ConfigError(f"{path}: unknown key(s) {unknown}; allowed: "
+                          f"{', '.join(sorted(Sweep.__dataclass_fields__))}")
+    try:
+        return Sweep(**data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def suggest(trial, space: dict) -> dict:
+    """Values for one trial from an Optuna ``trial`` (broadcast entries repeated)."""
+    params = {}
+    for name, spec in space.items():
+        if "choices" in spec:
+            value = trial.suggest_categorical(name, list(spec["choices"]))
+        elif spec.get("int"):
+            value = trial.suggest_int(name, int(spec["low"]), int(spec["high"]),
+                                      log=bool(spec.get("log")))
+        else:
+            value = trial.suggest_float(name, float(spec["low"]), float(spec["high"]),
+                                        log=bool(spec.get("log")))
+        params[name] = value
+    return params
+
+
+def expand(space: dict, params: dict) -> dict:
+    """Trial values with ``broadcast`` entries repeated (what the scenario or config takes)."""
+    return {k: ([v] * int(space[k]["broadcast"]) if space[k].get("broadcast") else v)
+            for k, v in params.items()}
+
+
+def controller_trial(sweep: Sweep, params: dict) -> dict:
+    """Evaluate the controller with the trial's gains on the sweep's episodes; returns
+    the evaluate summary."""
+    from .evaluate import evaluate
+    overrides = expand(sweep.space, params)
+    summaries, _ = evaluate([sweep.policy], env_id=sweep.task, episodes=sweep.episodes,
+                            seed=sweep.seed, env_kwargs={"scenario": sweep.scenario,
+                                                         "scenario_overrides": overrides})
+    return summaries[sweep.policy]
+
+
+def agent_trial(sweep: Sweep, params: dict, out: Path) -> dict:
+    """Train the base config with the trial's hyperparameters for ``n_timesteps``, then
+    evaluate the final model on the config's selection seeds; returns the summary."""
+    import dataclasses
+
+    from .config import load_agent_config
+    from .evaluate import evaluate
+    from .train import train
+    cfg = load_agent_config(sweep.config)
+    values = expand(sweep.space, params)
+    hyper = {k: v for k, v in values.items() if k in cfg.hyperparams or k not in
+             {f.name for f in dataclasses.fields(cfg)}}
+    own = {k: v for k, v in values.items() if k not in hyper}
+    cfg = dataclasses.replace(cfg, **own, n_timesteps=sweep.n_timesteps,
+                              hyperparams={**cfg.hyperparams, **hyper},
+                              eval_freq=max(sweep.n_timesteps, 1))
+    train(cfg, out, progress_bar=False)
+    spec = f"{cfg.algo}:{out}"
+    summaries, _ = evaluate([spec], env_id=cfg.eval_env_id, episodes=sweep.episodes,
+                            seed=cfg.eval_seed)
+    return summaries[spec]
+
+
+def _score(sweep: Sweep, summary: dict, worst: float | None) -> float:
+    """The trial's objective; a missed ``subject_to`` bound gives a penalised value."""
+    value = float(summary[sweep.metric])
+    shortfall = sum(max(0.0, float(bound) - float(summary[key]))
+                    for key, bound in (sweep.objective.get("subject_to") or {}).items())
+    if shortfall > 0.0:
+        base = worst if worst is not None and math.isfinite(worst) else value
+        sign = 1.0 if sweep.direction == "minimize" else -1.0
+        return (max(base, value) if sign > 0 else min(base, value)) + sign * (1.0 + shortfall) * \
+            max(1.0, abs(base))
+    return value
+
+
+def run_sweep(sweep: Sweep, out_dir, *, backend: str = "local", address: str | None = None,
+              trials: int | None = None) -> dict:
+    """Run ``sweep`` (``trials`` overrides its count); returns ``{"best_params",
+    "best_value", "trials": [...], "files": {...}}``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    n = trials or sweep.trials
+    records: list[dict] = []
+
+    def objective(params: dict, number: int) -> float:
+        summary = (controller_trial(sweep, params) if sweep.kind == "controller"
+                   else agent_trial(sweep, params, out / "trials" / f"trial_{number:03d}"))
+        feasible = [r["value"] for r in records if r["feasible"]]
+        worst = (max(feasible) if sweep.direction == "minimize" else min(feasible)) if feasible \
+            else None
+        value = _score(sweep, summary, worst)
+        feasible_now = value == float(summary[sweep.metric])
+        records.append({"number": number, **{f"param_{k}": v for k, v in params.items()},
+                        "value": value, "feasible": feasible_now,
+                        **{k: summary[k] for k in ("success_rate", "delta_v_mps", "pos_err_m",
+                                                   "att_err_deg", "return_mean")}})
+        return value
+
+    from prox_env.extras import require
+    optuna = require("optuna", "prox-env tune")
+    if backend == "local":
+        storage = f"sqlite:///{(out / 'study.db').resolve()}"
+        study = optuna.create_study(study_name=sweep.name, storage=storage, load_if_exists=True,
+                                    direction=sweep.direction,
+                                    sampler=optuna.samplers.TPESampler(seed=sweep.sampler_seed))
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        study.optimize(lambda t: objective(suggest(t, sweep.space), t.number), n_trials=n)
+        best_params, best_value = study.best_params, study.best_value
+        files = {"study": str(out / "study.db")}
+    elif backend == "ray":
+        best_params, best_value, records[:] = _run_ray_tune(sweep, out, n, address)
+        files = {"study": str(out / "ray")}
+    else:
+        raise ConfigError(f"--backend must be local or ray, got {backend!r}")
+    _write_trials(out / "trials.csv", records)
+    files["trials"] = str(out / "trials.csv")
+    files["best"] = str(_write_best(sweep, best_params, out))
+    (out / "best.json").write_text(json.dumps({"best_params": best_params,
+                                               "best_value": best_value,
+                                               "metric": sweep.metric,
+                                               "direction": sweep.direction}, indent=2))
+    return {"best_params": best_params, "best_value": best_value, "trials": records,
+            "files": files}
+
+
+def _run_ray_tune(sweep: Sweep, out: Path, n: int, address):
+    """Ray Tune with Optuna's sampler; the trials run in Ray workers."""
+    from prox_env.extras import require
+    ray = require("ray", "--backend ray")
+    from ray import tune
+    from ray.tune.search.optuna import OptunaSearch
+
+    space = {}
+    for name, spec in sweep.space.items():
+        if "choices" in spec:
+            space[name] = tune.choice(list(spec["choices"]))
+        elif spec.get("int"):
+            space[name] = tune.randint(int(spec["low"]), int(spec["high"]) + 1)
+        elif spec.get("log"):
+            space[name] = tune.loguniform(float(spec["low"]), float(spec["high"]))
+        else:
+            space[name] = tune.uniform(float(spec["low"]), float(spec["high"]))
+    sweep_dict = {k: getattr(sweep, k) for k in Sweep.__dataclass_fields__}
+
+    def trainable(config):
+        import os
+        os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+        import prox_env  # noqa: F401
+        s = Sweep(**sweep_dict)
+        summary = (controller_trial(s, config) if s.kind == "controller"
+                   else agent_trial(s, config, Path(tune.get_context().get_trial_dir()) / "run"))
+        tune.report({"objective": float(summary[s.metric]),
+                     **{k: float(summary[k]) for k in ("success_rate", "delta_v_mps",
+                                                       "pos_err_m", "return_mean")}})
+
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                 runtime_env={"env_vars": {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}})
+    try:
+        tuner = tune.Tuner(
+            tune.with_resources(trainable, {"cpu": 1}), param_space=space,
+            tune_config=tune.TuneConfig(
+                search_alg=OptunaSearch(seed=sweep.sampler_seed), num_samples=n,
+                metric="objective", mode="min" if sweep.direction == "minimize" else "max"),
+            run_config=tune.RunConfig(name=sweep.name, storage_path=str((out / "ray").resolve())))
+        results = tuner.fit()
+    finally:
+        if started:
+            ray.shutdown()
+    records = []
+    for i, r in enumerate(results):
+        summary = {k: r.metrics[k] for k in ("success_rate", "delta_v_mps", "pos_err_m",
+                                             "return_mean")}
+        summary[sweep.metric] = r.metrics["objective"]
+        feasible = [x["value"] for x in records if x["feasible"]]
+        worst = (max(feasible) if sweep.direction == "minimize" else min(feasible)) \
+            if feasible else None
+        value = _score(sweep, summary, worst)
+        records.append({"number": i, **{f"param_{k}": r.config[k] for k in sweep.space},
+                        "value": value, "feasible": value == summary[sweep.metric], **summary})
+    pick = min if sweep.direction == "minimize" else max
+    best = pick(records, key=lambda x: x["value"])
+    best_params = {k: best[f"param_{k}"] for k in sweep.space}
+    return best_params, best["value"], records
+
+
+def _write_trials(path: Path, records: list[dict]) -> None:
+    keys = sorted({k for r in records for k in r}, key=lambda k: (k != "number", k))
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(records)
+
+
+def _write_best(sweep: Sweep, params: dict, out: Path) -> Path:
+    """The best configuration, as a file ``campaign`` / ``train`` take."""
+    import yaml
+    values = expand(sweep.space, params)
+    if sweep.kind == "controller":
+        scenario = {"base": sweep.scenario, "name": f"{sweep.name}_best"}
+        for path, value in values.items():
+            node = scenario
+            *parents, leaf = path.split(".")
+            for part in parents:
+                node = node.setdefault(part, {})
+            node[leaf] = value
+        best = out / "best_scenario.yaml"
+        best.write_text(f"# the best of sweep {sweep.name} ({sweep.metric}, {sweep.direction})\n"
+                        + yaml.safe_dump(scenario, sort_keys=False))
+        campaign = {"name": f"{sweep.name}_best", "task": sweep.task,
+                    "env_kwargs": {"scenario": str(best.resolve())},
+                    "policies": [sweep.policy], "grid": {}, "episodes": 100,
+                    "seed": sweep.seed + 10_000}
+        (out / "best_campaign.yaml").write_text(yaml.safe_dump(campaign, sort_keys=False))
+        return best
+    import dataclasses
+
+    from .config import load_agent_config
+    cfg = load_agent_config(sweep.config)
+    own = {k: v for k, v in values.items() if k in {f.name for f in dataclasses.fields(cfg)}
+           and k not in cfg.hyperparams}
+    hyper = {k: v for k, v in values.items() if k not in own}
+    cfg = dataclasses.replace(cfg, **own, hyperparams={**cfg.hyperparams, **hyper})
+    best = out / "best_config.yaml"
+    best.write_text(f"# the best of sweep {sweep.name} ({sweep.metric}, {sweep.direction})\n"
+                    + yaml.safe_dump(cfg.to_zoo(), sort_keys=False))
+    return best
