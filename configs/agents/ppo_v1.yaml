@@ -15,8 +15,9 @@ prox_env/ProxOps-v1:
     reward_weights:                  # training-only terms; evaluation scores the benchmark reward
       progress: 100.0                # potential-based progress term (scoring.progress_potential)
       progress_translation_gain: 10.0
-      action_rate: 1.0               # L1 cost of the filtered action's change per step
-      fuel: 1.0                      # cost of the applied force's magnitude (Δv)
+      action_rate: 10.0              # L1 cost of the filtered action's change per step; 1 left
+                                     # the policy dithering (sign flips at every step)
+      # no fuel term: with fuel 1 the policy held at ~800 m (0 % success at 6M steps)
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh, log_std_init=-1.0)"
   learning_rate: 3.0e-4
   n_steps: 256

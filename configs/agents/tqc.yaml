@@ -14,8 +14,8 @@ prox_env/ProxOps-v1:
     reward_weights:                  # training-only terms; evaluation scores the benchmark reward
       progress: 100.0
       progress_translation_gain: 10.0
-      action_rate: 1.0
-      fuel: 1.0
+      action_rate: 2.0               # L1 rate cost (lower than PPO's 10: the max-entropy
+                                     # policy explores with noise the cost would charge)
   policy_kwargs: "dict(net_arch=[256, 256], n_critics=2, n_quantiles=25)"
   learning_rate: 3.0e-4
   buffer_size: 1000000
