@@ -7,13 +7,13 @@ PIP    := $(VENV)/bin/pip
 # torch is pinned to the CPU wheel: an unpinned torch pulls a multi-GB CUDA build.
 TORCH  := torch==2.13.0
 
-.PHONY: run test venv bench fuzz wheel-check clean
+.PHONY: run test venv bench fuzz wheel-check rllib-check clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q $(TORCH)
-	$(PIP) install -q -e '.[rl,test]'
+	$(PIP) install -q -e '.[rl,scale,test]'
 	touch $@
 
 venv: $(VENV)/.installed
@@ -31,9 +31,13 @@ bench: venv
 fuzz: venv
 	$(VENV)/bin/python tools/fuzz.py --episodes 8000 --scenarios 2000
 
+# the README's RLlib recipe, in a virtual environment of its own (.venv-rllib)
+rllib-check:
+	bash .ci/rllib_check.sh
+
 # the pip route: build the wheel, install it outside the checkout, run the README's commands
 wheel-check: venv
 	bash .ci/wheel_check.sh
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) .venv-rllib build *.egg-info
