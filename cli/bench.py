@@ -99,6 +99,26 @@ def bench_env(env_id: str = "prox_env/ProxOps-v0", *, steps: int = 20_000,
             "env_vs_pendulum": single / pendulum}
 
 
+def bench_episodes(name: str, *, single: int = 20, batched: int = 1000) -> dict:
+    """Randomised 600 s episodes per second at a 1 s control period with controller
+    ``name``: the single-process path (the Python controller through ``env.step``, as
+    ``prox-env evaluate`` runs it) and the compiled batched path (the controller in the
+    native vector env's kernel, as ``prox-env campaign`` runs it), ``batched`` episodes
+    in one vector env (its numba threads use the cores)."""
+    from prox_env.agents.campaign import Campaign, Chunk, run_chunk
+    from prox_env.agents.evaluate import RANDOM_ENV, evaluate
+    evaluate([name], env_id=RANDOM_ENV, episodes=1, seed=0)  # warm-up: compile / load
+    t_single = _best_time(lambda: evaluate([name], env_id=RANDOM_ENV, episodes=single,
+                                           seed=0), 1)
+    campaign = Campaign(name="bench", policies=(name,), grid={}, episodes=batched,
+                        chunk_episodes=batched)
+    run_chunk(Campaign(name="w", policies=(name,), grid={}, episodes=2), Chunk(0, 0, 0, 2))
+    t_vec = _best_time(lambda: run_chunk(campaign, Chunk(0, 0, 0, batched)), 1)
+    return {f"{name}_episodes_per_s": single / t_single,
+            f"{name}_vec_episodes_per_s": batched / t_vec,
+            f"{name}_vec_speedup": (batched / t_vec) / (single / t_single)}
+
+
 BENCH_UNITS = {
     "rk4_step_us_numpy": "µs per RK4 step, plain-numpy reference",
     "rk4_step_us_fast": "µs per RK4 step, compiled fast path",
@@ -112,6 +132,12 @@ BENCH_UNITS = {
     "pendulum_steps_per_s": "steps/s, Gymnasium Pendulum-v1, same loop (for scale)",
     "vec_env_speedup": "ratio vector env / single env",
     "env_vs_pendulum": "ratio single env / Pendulum-v1",
+    "avftc_episodes_per_s": "randomised 600 s AVFTC episodes/s, single process (evaluate)",
+    "avftc_vec_episodes_per_s": "the same, compiled batched in the vector env (campaign)",
+    "avftc_vec_speedup": "ratio batched / single process",
+    "tsmc_episodes_per_s": "randomised 600 s TSMC episodes/s, single process (evaluate)",
+    "tsmc_vec_episodes_per_s": "the same, compiled batched in the vector env (campaign)",
+    "tsmc_vec_speedup": "ratio batched / single process",
 }
 
 
@@ -129,4 +155,7 @@ def run_benchmarks(scenario_name: str = "paper_tf600", quick: bool = False) -> d
                                        key=f"{name}_paper_run_s"))
     figures.update(bench_env(steps=1000, num_envs=16, vec_steps=20, pendulum_steps=1000)
                    if quick else bench_env())
+    for name in ("avftc", "tsmc"):
+        figures.update(bench_episodes(name, single=2, batched=20) if quick
+                       else bench_episodes(name))
     return figures

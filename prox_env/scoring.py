@@ -400,13 +400,12 @@ class SmoothnessTracker:
             self._prev = np.zeros((self.n, 6))
             self._steps = np.zeros(self.n, dtype=np.int64)
             self._abs_sum = np.zeros(self.n)
-            self._flips = [[] for _ in range(self.n)]
+            self._flips = np.zeros((self.n, self.window), dtype=bool)  # a ring per row
         idx = np.flatnonzero(rows) if np.asarray(rows).dtype == bool else np.asarray(rows)
         self._prev[idx] = 0.0
         self._steps[idx] = 0
         self._abs_sum[idx] = 0.0
-        for i in idx:
-            self._flips[i] = []
+        self._flips[idx] = False
 
     def update(self, u_applied: np.ndarray, rows: np.ndarray | None = None) -> None:
         """Add one control step's applied wrench (n, 6) for ``rows`` (default: all)."""
@@ -414,22 +413,19 @@ class SmoothnessTracker:
         idx = np.arange(self.n) if rows is None else (
             np.flatnonzero(rows) if np.asarray(rows).dtype == bool else np.asarray(rows))
         frac, prev = u[idx] / self.limits, self._prev[idx] / self.limits
-        started = self._steps[idx] > 0
+        steps = self._steps[idx]
+        started = steps > 0
         big = (np.abs(frac) > self.deadband) & (np.abs(prev) > self.deadband)
         flip = np.any(big & (np.sign(frac) != np.sign(prev)), axis=1) & started
         self._abs_sum[idx] += np.where(started, np.abs(frac - prev).sum(axis=1), 0.0)
-        for j, i in enumerate(idx):
-            window = self._flips[i]
-            window.append(bool(flip[j]))
-            if len(window) > self.window:
-                window.pop(0)
+        self._flips[idx, steps % self.window] = flip
         self._prev[idx] = u[idx]
         self._steps[idx] += 1
 
     def result(self, i: int) -> dict:
         """The indices of row i's episode so far."""
         steps = int(self._steps[i])
-        window = self._flips[i]
-        return {"sign_flip_rate": float(np.mean(window)) if window else 0.0,
+        filled = min(steps, self.window)  # the last `window` steps (fewer if shorter)
+        return {"sign_flip_rate": float(self._flips[i].sum() / filled) if filled else 0.0,
                 "mean_abs_delta_u": float(self._abs_sum[i] / (6 * (steps - 1))) if steps > 1
                 else 0.0}
