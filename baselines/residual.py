@@ -4,10 +4,13 @@ The follower's command is the base controller's (compiled, stepped by the kernel
 the dynamics; AVFTC's adaptive estimates evolve as usual) plus a bounded, smooth
 correction from the policy (Johannink et al. 2019, Silver et al. 2018):
 
-    u_cmd = u_law(η̃, ξ̃) + action_scale · f · limits,   f = α f + (1 − α) action
+    u_cmd = sat(u_law(η̃, ξ̃)) + action_scale · f · limits,   f = α f + (1 − α) action
 
 with ``action_scale`` the residual's authority (a fraction of the limits) and f the
-action after the low-pass filter of time constant ``action_filter_s``. The observation
+action after the low-pass filter of time constant ``action_filter_s``; the base law's
+command is clipped to the limits first (``clip_base_law``), so that the residual corrects
+what the actuators would apply: AVFTC saturates its approach, where a correction added to
+the raw command would be clipped away. The observation
 ("v1") adds the filter state f and the base law's next command to the 13 entries of v0.
 Same physics, task, randomisation and benchmark reward as ``ProxOps-v0``: a residual
 policy scores on the same leaderboard.

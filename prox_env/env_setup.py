@@ -31,7 +31,8 @@ from gymnasium import spaces
 from .actuators import wrench_limits
 from .config import Scenario, apply_overrides, explicit_paths, load_scenario, parse_overrides
 from .episode import EpisodeConditions, RandomizationRanges
-from .kernel import (C_ACTION_SCALE, C_DT, C_FILTER_ALPHA, C_KEEP_OUT, C_LAW, C_LAW_PARAMS,
+from .kernel import (C_ACTION_SCALE, C_DT, C_FILTER_ALPHA, C_KEEP_OUT, C_LAW, C_LAW_CLIP,
+                     C_LAW_PARAMS,
                      C_LIMITS, C_MAX_RANGE, C_N_CTRL, C_N_SUB, C_OBS_EXTRA, C_P_F, C_PERIOD,
                      C_RW, C_TF, CFG_SIZE, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR,
                      O_POS_ERR, O_U_APPLIED, O_U_CMD, O_U_LAW, OBS_EXTRA_FILTER,
@@ -41,7 +42,8 @@ from .kernel import (C_ACTION_SCALE, C_DT, C_FILTER_ALPHA, C_KEEP_OUT, C_LAW, C_
 from .laws import LAW_NONE, LAW_PARAMS_SIZE, BaseLaw
 from .observation import observation_bounds
 from .scoring import RW_SIZE, RewardWeights, is_success
-from .validation import ConfigError, Section, build_section, choice, field_docs, real, type_name
+from .validation import (ConfigError, Section, boolean, build_section, choice, field_docs, real,
+                         type_name)
 
 #: The env's control period (s) when neither the arguments nor the scenario set one:
 #: the action is held for 1 s (10 RK4 steps of the paper's 0.1 s), 600 steps per episode.
@@ -81,6 +83,8 @@ class EnvOptions(Section):
     base_law: BaseLaw | None = None
     #: Observation layout: "v0" (13 entries) or "v1" (+ the filtered action f, and the base law's next command with a base law).
     observation: str = "v0"
+    #: With a base law: clip its command to the actuator limits before adding the action, so that the action corrects what the actuators would apply (a saturated channel can then be eased); False: add to the raw command.
+    clip_base_law: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, (str, os.PathLike, Scenario)):
@@ -107,6 +111,7 @@ class EnvOptions(Section):
                               f"with prox_env.baselines.kernel_law), got "
                               f"{type_name(self.base_law)}")
         self._norm("observation", choice, OBSERVATIONS)
+        self._norm("clip_base_law", boolean)
 
     @property
     def obs_extra_code(self) -> int:
@@ -145,7 +150,7 @@ DISTRIBUTION_OPTIONS = ("randomization",)
 #: The options that make a policy's interface to the env (what its observations mean and
 #: what its actions do), as opposed to the task it is scored on: a policy is evaluated on
 #: any task with its own interface.
-INTERFACE_OPTIONS = ("observation", "action_filter_s", "action_scale")
+INTERFACE_OPTIONS = ("observation", "action_filter_s", "action_scale", "clip_base_law")
 
 
 def fixed_case_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
@@ -271,6 +276,7 @@ def make_setup(options: EnvOptions | None = None, **kwargs: Any) -> EnvSetup:
                            if opts.action_filter_s > 0.0 else 0.0)
     cfg[C_OBS_EXTRA] = opts.obs_extra_code
     cfg[C_LAW] = LAW_NONE if opts.base_law is None else opts.base_law.code
+    cfg[C_LAW_CLIP] = float(opts.clip_base_law)
     cfg[C_LAW_PARAMS:C_LAW_PARAMS + LAW_PARAMS_SIZE] = (
         0.0 if opts.base_law is None else opts.base_law.params)
     cfg.setflags(write=False)

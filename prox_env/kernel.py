@@ -61,7 +61,8 @@ C_ACTION_SCALE = 16  # fraction of the limits one unit of action commands (1: v0
 C_FILTER_ALPHA = 17  # low-pass coefficient of the action path, f = a f + (1 - a) action (0: none)
 C_OBS_EXTRA = 18  # observation beyond the 13 of v0: 0 none, 1 the filter state, 2 + the law's command
 C_LAW = 19  # base law code (laws.LAW_*): its command is added to the policy's
-C_RW = 20  # RewardWeights.to_array()
+C_LAW_CLIP = 20  # 1: the base law's command is clipped to the limits before the residual is added
+C_RW = 21  # RewardWeights.to_array()
 C_LAW_PARAMS = C_RW + RW_SIZE  # LAW_PARAMS_SIZE, the base law's parameters (laws.AV_* / TS_*)
 CFG_SIZE = C_LAW_PARAMS + LAW_PARAMS_SIZE
 #: C_OBS_EXTRA codes and the observation entries each adds
@@ -190,6 +191,7 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     limits = cfg[C_LIMITS:C_LIMITS + 6]
     alpha = cfg[C_FILTER_ALPHA]
     scale = cfg[C_ACTION_SCALE]
+    clip_law = cfg[C_LAW_CLIP] != 0.0
     if acc[A_LAW_FAILED] != 0.0:  # the base law has no command for this step: end here
         for i in range(6):
             out[O_U_CMD + i] = out[O_U_APPLIED + i] = 0.0
@@ -209,8 +211,11 @@ def transition(x, k, action, p, cfg, acc, obs, out):
             return BAD_ACTION
         f[i] = alpha * acc[A_FILTER + i] + (1.0 - alpha) * action[i] if alpha != 0.0 \
             else action[i]
-        u_cmd[i] = acc[A_U_LAW + i] + f[i] * scale * limits[i] if scale != 1.0 \
-            else acc[A_U_LAW + i] + f[i] * limits[i]
+        u_law = acc[A_U_LAW + i]
+        if clip_law:  # the residual corrects what the actuators would apply
+            u_law = min(max(u_law, -limits[i]), limits[i])
+        u_cmd[i] = u_law + f[i] * scale * limits[i] if scale != 1.0 \
+            else u_law + f[i] * limits[i]
         if not math.isfinite(u_cmd[i]):  # |action| so large that the command overflows
             return BAD_ACTION
     u = saturate(u_cmd, limits)

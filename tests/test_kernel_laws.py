@@ -49,9 +49,16 @@ def test_residual_adds_the_filtered_scaled_action():
     _, _, _, _, info = env.step(a)
     alpha = np.exp(-1.0 / 3.0)
     f = (1 - alpha) * a
-    law = info["u_cmd"] - 0.2 * f * limits
+    law = info["u_cmd"] - 0.2 * f * limits  # the base law's command, clipped to the limits
     inside = np.abs(u_law) < 2 * limits  # where the observation is not clipped
-    np.testing.assert_allclose(law[inside], u_law[inside], rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(law[inside], np.clip(u_law, -limits, limits)[inside], rtol=1e-6,
+                               atol=1e-9)
+    assert np.all(np.abs(law) <= limits * (1 + 1e-12))
+    raw = ResidualProxOpsEnv(randomization=None, clip_base_law=False)
+    o2, _ = raw.reset()
+    _, _, _, _, i2 = raw.step(a)
+    law2 = i2["u_cmd"] - 0.2 * f * limits
+    np.testing.assert_allclose(law2[inside], u_law[inside], rtol=1e-6, atol=1e-9)
 
 
 def test_residual_vector_env_rows_equal_single_envs():
