@@ -19,6 +19,8 @@ import shutil
 import zipfile
 from pathlib import Path
 
+import numpy as np
+
 KEEP = ("config.yaml", "env_spec.json", "training.json", "training_curve.png")
 
 
@@ -29,6 +31,60 @@ def _model_timesteps(zip_path: Path):
             return int(json.loads(zf.read("data"))["num_timesteps"])
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return None
+
+
+def reference_return(run_dir, reference: str = "avftc") -> float:
+    """The mean evaluation return of the controller ``reference`` on the run's own
+    selection episodes (the evaluation callback's env, seeds and reward), flown on the
+    task without the run's interface (its action path and observation are the agent's,
+    not the controller's)."""
+    import dataclasses
+
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from prox_env.baselines import make_controller
+    from prox_env.policy_adapter import ControllerPolicy
+
+    from .config import load_agent_config
+    from .evaluate import PAPER_ENV, RANDOM_ENV
+    from .envs import INTERFACE_KEYS, is_fixed_case, make_eval_env
+    cfg = load_agent_config(Path(run_dir) / "config.yaml")
+    kwargs = {k: v for k, v in cfg.env_kwargs.items() if k not in INTERFACE_KEYS}
+    task = PAPER_ENV if is_fixed_case(cfg.eval_env_id) else RANDOM_ENV
+    cfg = dataclasses.replace(cfg, eval_env_id=task, env_kwargs=kwargs)
+    env = make_eval_env(cfg)
+    env.seed(cfg.eval_seed)  # what FixedSeedEvalCallback does before every evaluation
+    policy = ControllerPolicy(make_controller(reference, env.venv.envs[0].unwrapped.scenario),
+                              env.venv)
+    returns, _ = evaluate_policy(policy, env, n_eval_episodes=cfg.eval_episodes,
+                                 deterministic=True, return_episode_rewards=True)
+    env.close()
+    return float(np.mean(returns))
+
+
+def time_to_beat(run_dir, reference: str = "avftc") -> dict:
+    """When the run's evaluation return first beat ``reference``'s on the same episodes:
+    ``{"reference_return", "first_timestep", "wall_time_s"}`` (None where it never did);
+    the wall time from the training segments' steps/s (compilation excluded)."""
+    run = Path(run_dir)
+    ref = reference_return(run, reference)
+    data = np.load(run / "eval" / "evaluations.npz")
+    means = data["results"].mean(axis=1)
+    beat = np.flatnonzero(means > ref)
+    out = {"reference": reference, "reference_return": ref, "first_timestep": None,
+           "wall_time_s": None}
+    if beat.size:
+        step = int(data["timesteps"][beat[0]])
+        out["first_timestep"] = step
+        info = json.loads((run / "training.json").read_text())
+        wall = 0.0
+        for seg in info.get("segments", []):
+            if step <= seg["end_steps"]:
+                wall += (step - seg["start_steps"]) / seg["steps_per_s"]
+                out["wall_time_s"] = wall
+                break
+            wall += seg["wall_time_s"]
+    return out
 
 
 def ship(run_dir, dest, final: bool = False) -> Path:
@@ -46,6 +102,7 @@ def ship(run_dir, dest, final: bool = False) -> Path:
     info = json.loads((dest / "training.json").read_text())
     info["shipped"] = "final model" if final else "best model of the evaluation callback"
     info["shipped_timesteps"] = _model_timesteps(model)
+    info["time_to_beat_avftc"] = time_to_beat(run)
     (dest / "training.json").write_text(json.dumps(info, indent=2))
     return dest
 
