@@ -27,8 +27,9 @@ import numpy as np
 
 from prox_env.config import Scenario
 from prox_env.control import ControllerDiverged
-from prox_env.laws import (BOUNDARY_CORLESS_LEITMANN, BOUNDARY_LITERAL, REGRESSOR_PSI,
-                           REGRESSOR_XI, avftc_law, robust_term)  # noqa: F401 (re-exported)
+from prox_env.laws import (BOUNDARY_CORLESS_LEITMANN, BOUNDARY_LITERAL,  # noqa: F401
+                           LENGTH_UNIT_RANGE, REGRESSOR_PSI, REGRESSOR_XI, avftc_law,
+                           robust_term)  # (re-exported)
 from prox_env.relative import ControlSnapshot
 from prox_env.validation import Section, choice, real, vector
 
@@ -83,6 +84,11 @@ class AVFTCGains(Section):
     #: (ĉ̇ ∝ ĉ³ can escape in finite time; estimates are forward-Euler at the control
     #: period [D7]), > 0.
     estimate_limit: float = 1e12
+    #: Length unit (m) the law works in: β̃ and ν̃ are divided by it, the law (s, ψ, the
+    #: estimates) runs in that unit and its force is multiplied by it back to N
+    #: (docs/model.md §5.6). 1 = metres (SI, the default); 1000 = kilometres, the reading of
+    #: an implementation in the paper's printed km (μ, a, R⊕), in [1e-3, 1e6].
+    length_unit_m: float = 1.0
 
     def __post_init__(self) -> None:
         self._norm("r", real, *R_RANGE)
@@ -93,6 +99,7 @@ class AVFTCGains(Section):
             self._norm(name, real, (">", 0.0), ("<=", 1e300 if name == "estimate_limit" else MAX_GAIN))
         self._norm("boundary_layer", choice, BOUNDARY_LAYERS)
         self._norm("adaptation_regressor", choice, ADAPTATION_REGRESSORS)
+        self._norm("length_unit_m", real, *LENGTH_UNIT_RANGE)
 
 
 class AVFTC:
@@ -145,7 +152,8 @@ class AVFTC:
                              f"plant's state is not finite (not an escape of the adaptive law)")
         u, est_dot, self._s = avftc_law(eta_tilde, xi_rel, self.estimates, self._gamma,
                                         self._p, self._l, g.r, g.rho, g.rho1, g.rho2,
-                                        g.epsilon, self._boundary, self._regressor)
+                                        g.epsilon, self._boundary, self._regressor,
+                                        g.length_unit_m)
         self._used = self.estimates
         new = self.estimates + self.control_period * est_dot  # forward Euler [D7]
         bad = ~np.isfinite(new) | (np.abs(new) > g.estimate_limit)

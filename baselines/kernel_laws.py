@@ -13,12 +13,13 @@ import numpy as np
 
 from prox_env.config import Scenario
 from prox_env.laws import (AV_BOUNDARY, AV_EPS, AV_GAMMA, AV_L, AV_LIMIT, AV_P, AV_PERIOD,
-                           AV_R, AV_REGRESSOR, AV_RHO, AV_RHO1, AV_RHO2, LAW_PARAMS_SIZE,
-                           LAW_STATE0, TS_EPS, TS_GAMMA, TS_GG_ON, TS_J, TS_J2, TS_J2_ON, TS_KH,
-                           TS_DELTA, TS_M, TS_MU, TS_R, TS_RE, BaseLaw)
+                           AV_R, AV_REGRESSOR, AV_RHO, AV_RHO1, AV_RHO2, AV_UNIT,
+                           LAW_PARAMS_SIZE, LAW_STATE0, TS_EPS, TS_GAMMA, TS_GG_ON, TS_J, TS_J2,
+                           TS_J2_ON, TS_KH, TS_DELTA, TS_M, TS_MU, TS_R, TS_RE, TS_SWITCHING,
+                           TS_UNIT, BaseLaw)
 
 from .avftc import AVFTC, BOUNDARY_CODES, REGRESSOR_CODES
-from .tsmc import TSMC
+from .tsmc import SWITCHING_CODES, TSMC
 
 #: The registered controllers that have a compiled form.
 KERNEL_LAWS = ("avftc", "tsmc")
@@ -36,6 +37,7 @@ def _avftc_params(scenario: Scenario) -> np.ndarray:
     p[AV_REGRESSOR] = REGRESSOR_CODES[g.adaptation_regressor]
     p[AV_LIMIT] = g.estimate_limit
     p[AV_PERIOD] = c.control_period
+    p[AV_UNIT] = g.length_unit_m
     p[LAW_STATE0:LAW_STATE0 + 4] = (g.k1_0, g.k2_0, g.c1_0, g.c2_0)
     return p
 
@@ -51,6 +53,7 @@ def _tsmc_params(scenario: Scenario) -> np.ndarray:
     p[TS_M] = c.mass
     p[TS_MU], p[TS_J2], p[TS_RE] = k.mu, k.j2, k.r_earth
     p[TS_GG_ON], p[TS_J2_ON] = float(c.gravity_gradient), float(c.j2)
+    p[TS_UNIT], p[TS_SWITCHING] = g.length_unit_m, SWITCHING_CODES[g.switching]
     return p
 
 

@@ -1,4 +1,5 @@
-"""Terminal sliding mode control, TSMC (Eq. 37) with the sat(s, eps) boundary layer.
+"""Terminal sliding mode control, TSMC (Eq. 37) with the sat(s, eps) boundary layer
+(or sgn(s) as printed, ``switching: sgn``).
 
 Model-based: it cancels the nominal rigid-body, gravity and leader-motion terms
 of the relative dynamics (Eq. 28) and adds a switching term K_H sat(s, eps):
@@ -19,12 +20,16 @@ from typing import ClassVar
 import numpy as np
 
 from prox_env.config import Constants, Scenario
-from prox_env.laws import tsmc_law
+from prox_env.laws import LENGTH_UNIT_RANGE, SWITCHING_SAT, SWITCHING_SGN, tsmc_law
 from prox_env.relative import ControlSnapshot
-from prox_env.validation import Section, real, vector
+from prox_env.validation import Section, choice, real, vector
 
 from .settings import scheduled_gains
 from .sliding import MAX_GAIN, R_RANGE, Vec6
+
+SWITCHING_CODES = {"sat": SWITCHING_SAT, "sgn": SWITCHING_SGN}
+#: TSMC's switching functions (``TSMCGains.switching``).
+SWITCHING_FUNCTIONS = tuple(SWITCHING_CODES)
 
 
 @dataclass(frozen=True)
@@ -42,8 +47,15 @@ class TSMCGains(Section):
     k_h: Vec6 = (1.0, 1.0, 1.0, 5.0, 5.0, 5.0)
     #: Boundary-layer width ε of sat(s, ε) (same unit as s), > 0.
     epsilon: float = 0.98
-    #: Guard δ in |η̃_i|^(r−1) → max(|η̃_i|, δ)^(r−1), > 0 [D4].
+    #: Guard δ in |η̃_i|^(r−1) → max(|η̃_i|, δ)^(r−1), > 0 [D4] (in the law's units).
     delta: float = 1e-6
+    #: Length unit (m) of the sliding surface: β̃ and ν̃ are divided by it in s, K G(η̃) ξ̃
+    #: and the switching term, whose forces are multiplied back to N (docs/model.md §5.6).
+    #: 1 = metres (SI, the default); 1000 = kilometres, in [1e-3, 1e6].
+    length_unit_m: float = 1.0
+    #: Switching function of K_H (·): "sat" (sat(s, ε), the boundary layer of Remark 2,
+    #: Eq. 42; the default) or "sgn" (sgn(s), Eq. 37 as printed).
+    switching: str = "sat"
 
     def __post_init__(self) -> None:
         self._norm("r", real, *R_RANGE)
@@ -51,6 +63,8 @@ class TSMCGains(Section):
         self._norm("k_h", vector, 6, (">", 0.0), ("<=", MAX_GAIN))
         self._norm("epsilon", real, (">", 0.0), ("<=", MAX_GAIN))
         self._norm("delta", real, (">", 0.0), ("<", 1.0))
+        self._norm("length_unit_m", real, *LENGTH_UNIT_RANGE)
+        self._norm("switching", choice, SWITCHING_FUNCTIONS)
 
 
 class TSMC:
@@ -76,6 +90,7 @@ class TSMC:
         g = self.gains
         self._gamma = np.asarray(g.gamma, dtype=float)
         self._k_h = np.asarray(g.k_h, dtype=float)
+        self._switching = SWITCHING_CODES[g.switching]
         self._s = np.zeros(6)
 
     @classmethod
@@ -94,7 +109,8 @@ class TSMC:
         u, self._s = tsmc_law(snap.eta_tilde, snap.xi_rel, snap.Q, snap.X, snap.R, snap.b,
                               snap.xi, snap.xi0, snap.xi0_dot, self.inertia, self.mass,
                               c.mu, c.j2, c.r_earth, self.gravity_gradient, self.j2,
-                              self._gamma, g.r, self._k_h, g.epsilon, g.delta)
+                              self._gamma, g.r, self._k_h, g.epsilon, g.delta,
+                              g.length_unit_m, self._switching)
         return u
 
     def diagnostics(self) -> dict:

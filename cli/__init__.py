@@ -5,6 +5,7 @@ baselines and the agents.
     prox-env scenario paper_tf600 [--set KEY=VALUE ...]
     prox-env bench [--json]
     prox-env reproduce [--out results] [--no-progress] [--no-figures]
+    prox-env reproduce --readings [NAME ...] [--combine] [--no-sensitivity] [--cases RUN ...]
     prox-env train --algo ppo|sac [--config ...] [--timesteps N] [--seed S] [--n-envs K] [--out DIR]
     prox-env evaluate --policy zero|random|tsmc|avftc|ppo[:PATH]|sac[:PATH] [...] [--episodes N]
     prox-env compare [--episodes N]
@@ -157,14 +158,24 @@ def cmd_bench(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    """Tables 3-4 and Figs. 2-6 of the paper (baselines.reproduce); exit 1 if a run diverged."""
-    from prox_env.baselines.reproduce import format_tables, reproduce
+    """Tables 3-4 and Figs. 2-6 of the paper (baselines.reproduce); exit 1 if a run diverged.
+    With ``--readings``, the paper cases under alternative readings instead."""
+    from prox_env.baselines.reproduce import format_bounds, format_tables, reproduce
 
     from prox_env.report import prepare_output_dir
+    if args.readings is None:
+        for flag, given in (("--combine", args.combine), ("--no-sensitivity", args.no_sensitivity),
+                            ("--cases", args.cases is not None)):
+            if given:
+                raise ValueError(f"{flag} needs --readings")
     out = prepare_output_dir(args.out or DEFAULT_REPRODUCE_OUT, force=args.force,
                              default=args.out is None)
+    if args.readings is not None:
+        return _reproduce_readings(args, out)
     results = reproduce(out, progress=not args.no_progress, figures=not args.no_figures)
     print(format_tables(results, "text"))
+    print()
+    print(format_bounds(results["bounds"], "text"))
     print()
     for rec in results["runs"]:
         bl = rec["boundary_layer"]
@@ -182,6 +193,42 @@ def cmd_reproduce(args) -> int:
     print(f"wall time {w['total']:.1f} s (simulate {w['simulate']:.1f} s, "
           f"figures {w['figures']:.1f} s)")
     return 0 if all(rec["status"] == "ok" for rec in results["runs"]) else EXIT_FAILED
+
+
+def _reproduce_readings(args, out) -> int:
+    """``prox-env reproduce --readings``: the readings study (baselines.reproduce)."""
+    from prox_env.baselines.reproduce import RUNS, format_bounds, reproduce_readings
+
+    runs = RUNS if args.cases is None else tuple(r for r in RUNS if r.run in args.cases)
+    results = reproduce_readings(out, args.readings, combine_pairs=args.combine,
+                                 sensitivity=not args.no_sensitivity,
+                                 progress=not args.no_progress, runs=runs)
+
+    def g(v):
+        return "   n/a" if v is None else f"{v:6.3f}"
+
+    print(f"{'reading':<44} {'text':<6} {'all':>6} {'T3':>6} {'T4':>6} order  diverged")
+    for rec in results["readings"]:
+        c, o = rec["closeness"], rec["ordering"]
+        print(f"{rec['name'][:44]:<44} {'ok' if rec['consistent'] else 'departs':<6} "
+              f"{g(c['overall'])} {g(c['table3'])} {g(c['table4'])} "
+              f"{'  -  ' if o is None else str(o['matches']) + '/6  '} "
+              f"{', '.join(rec['diverged']) or '-'}")
+    print("closeness = exp(mean |log(reproduced/published)|), 1 = exact; order = Table 3 indices "
+          "with the paper's AVFTC < TSMC")
+    elig = results["eligible_default"]
+    print(f"eligible as the default: {', '.join(elig) if elig else 'none'}")
+    if results["bounds"]:
+        print()
+        print(format_bounds(results["bounds"], "text"))
+    files = results["files"]
+    print("wrote " + ", ".join(files.values()))
+    w, cache = results["wall_time_s"], results["cache"]
+    print(f"wall time {w['total']:.1f} s (readings {w['readings']:.1f} s, sensitivity "
+          f"{w['sensitivity']:.1f} s, bounds {w['bounds']:.1f} s; {cache['runs']} runs, "
+          f"{cache['reused']} reused)")
+    diverged = [r for r in results["readings"] if r["name"] == "paper" and r["diverged"]]
+    return EXIT_FAILED if diverged else 0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -250,6 +297,17 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write over the results already in --out")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.add_argument("--readings", nargs="*", metavar="NAME",
+                     help="run the paper cases under these alternative readings (packaged names "
+                          "of configs/readings/ or .yaml paths; none given: all) and write "
+                          "readings.md/.csv/.json and sensitivity.csv instead of the tables")
+    rep.add_argument("--combine", action="store_true",
+                     help="with --readings: also every pair of the readings")
+    rep.add_argument("--no-sensitivity", action="store_true",
+                     help="with --readings: skip the sensitivity sweep")
+    rep.add_argument("--cases", nargs="+", metavar="RUN",
+                     choices=("tsmc_tf600", "avftc_tf600", "avftc_tf300", "avftc_tf1800"),
+                     help="with --readings: only these paper cases (default all four)")
     rep.set_defaults(func=cmd_reproduce)
 
     from .agents import add_subcommands  # train / evaluate / compare (SB3 imported lazily)

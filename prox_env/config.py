@@ -46,7 +46,7 @@ import yaml
 
 from .dynamics import MAX_VALIDATED_RATE
 from .validation import (Bound, ConfigError, Section, Settings, allowed_keys, build_section,
-                         check_inertia, fmt, matrix3, nonzero_vector, optional_vector,
+                         check_inertia, fmt, matrix3, nonzero_vector, choice, optional_vector,
                          positive, real, section_type, text, to_plain, type_name,
                          unknown_key_error, vector, whole_multiple, boolean, is_sequence)
 
@@ -110,6 +110,9 @@ MAX_RK4_STEPS = 100_000_000
 #: sub-steps fast rotations; :data:`prox_env.dynamics.MAX_VALIDATED_RATE`, docs/model.md
 #: §3): faster initial rates are refused at load.
 MAX_INITIAL_RATE_RADPS = MAX_VALIDATED_RATE
+
+#: Frames in which the Table 2 velocities may be read (``initial_relative.frame``) [D10].
+INITIAL_RELATIVE_FRAMES = ("leader", "lvlh")
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -266,6 +269,13 @@ class InitialRelative(Section):
     velocity: Vec3 = (3.17, 1.39, 1.89)
     #: Initial relative angular velocity Q ω̃(0) (rad/s, leader body axes) [D10].
     angular_velocity: Vec3 = (3.105e-3, 1.397e-3, 1.891e-3)
+    #: Frame of the two Table 2 velocities [D10]: "leader" (as printed: ``velocity`` is
+    #: Ẋ(0) and ``angular_velocity`` is Q ω̃(0), leader body axes) or "lvlh" (both in the
+    #: LVLH frame of the leader's orbit at t = 0, x radial, z orbit normal, and relative to
+    #: its rotation: ``velocity`` is the relative velocity seen in LVLH, ``angular_velocity``
+    #: the follower's rate relative to the leader, LVLH components; docs/model.md §6).
+    #: ``position`` stays in leader axes in both.
+    frame: str = "leader"
 
     def __post_init__(self) -> None:
         p, v = MAX_RELATIVE_POSITION_M, MAX_RELATIVE_VELOCITY_MPS
@@ -274,6 +284,7 @@ class InitialRelative(Section):
         self._norm("attitude_axis", nonzero_vector, 3)
         self._norm("velocity", vector, 3, (">=", -v), ("<=", v))
         self._norm("angular_velocity", vector, 3)
+        self._norm("frame", choice, INITIAL_RELATIVE_FRAMES)
 
 
 @dataclass(frozen=True)
@@ -318,11 +329,20 @@ class Disturbance(Section):
     scale: float = 1.0
     #: Time shift (s): the applied disturbance is d(t + phase) [D2].
     phase: float = 0.0
+    #: Extra multiplier on the torque of Eq. 68 only (dimensionless, >= 0; on top of
+    #: ``scale``): the extraction's exponent of Eq. 68 is in doubt [D2]; 0.1 reads it as
+    #: 1e-6 N·m.
+    torque_scale: float = 1.0
+    #: Extra multiplier on the force of Eq. 69 only (dimensionless, >= 0; on top of
+    #: ``scale``) [D2].
+    force_scale: float = 1.0
 
     def __post_init__(self) -> None:
         self._norm("enabled", boolean)
         self._norm("scale", real, (">=", 0.0), ("<=", 1e6))
         self._norm("phase", real, (">=", -1e9), ("<=", 1e9))
+        self._norm("torque_scale", real, (">=", 0.0), ("<=", 1e6))
+        self._norm("force_scale", real, (">=", 0.0), ("<=", 1e6))
 
 
 @dataclass(frozen=True)

@@ -50,8 +50,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .layout import (BODY_SIZE, FOLLOWER, LEADER, P_DIST_PHASE, P_DIST_SCALE,
-                     P_FOLLOWER_J, P_FOLLOWER_JINV, P_FOLLOWER_M, P_GG_ON, P_J2,
+from .layout import (BODY_SIZE, FOLLOWER, LEADER, P_DIST_FORCE_SCALE, P_DIST_PHASE,
+                     P_DIST_SCALE, P_DIST_TORQUE_SCALE, P_FOLLOWER_J, P_FOLLOWER_JINV, P_FOLLOWER_M, P_GG_ON, P_J2,
                      P_J2_ON, P_LEADER_J, P_LEADER_JINV, P_LEADER_M, P_MU, P_RE,
                      S_B, S_OMEGA, S_R, S_V, STATE_SIZE)
 
@@ -231,8 +231,10 @@ def follower_wrench(t, u, p):
     if k == 0.0:
         return u[0], u[1], u[2], u[3], u[4], u[5]
     d0, d1, d2, d3, d4, d5 = disturbance(t + p[P_DIST_PHASE])
-    return (u[0] + k * d0, u[1] + k * d1, u[2] + k * d2,
-            u[3] + k * d3, u[4] + k * d4, u[5] + k * d5)
+    kt = k * p[P_DIST_TORQUE_SCALE]  # exact k when the per-part scales are 1 (the default)
+    kf = k * p[P_DIST_FORCE_SCALE]
+    return (u[0] + kt * d0, u[1] + kt * d1, u[2] + kt * d2,
+            u[3] + kf * d3, u[4] + kf * d4, u[5] + kf * d5)
 
 
 @njit(cache=True)
@@ -253,8 +255,9 @@ def _shifted(s, c, sd, cd):
 
 @njit(cache=True)
 def _disturbance_from(s1, c1, s2, c2, k, u):
-    kt = k * DISTURBANCE_TORQUE_SCALE
-    kf = k * DISTURBANCE_FORCE_SCALE
+    """``k = (k_torque, k_force)``: the scale of Eq. 68 and of Eq. 69."""
+    kt = k[0] * DISTURBANCE_TORQUE_SCALE
+    kf = k[1] * DISTURBANCE_FORCE_SCALE
     return (u[0] + kt * (3.0 + s1 + 4.0 * s2), u[1] + kt * (5.0 - s1 - 5.0 * s2),
             u[2] + kt * (7.0 + c1 + 5.0 * c2), u[3] + kf * (8.0 + s1 + 2.0 * s2),
             u[4] + kf * (5.0 - s1 - 3.0 * c2), u[5] + kf * (6.0 + s1 + 5.0 * c2))
@@ -282,6 +285,7 @@ def follower_wrench_stages(t, h, u, p):
     s2m, c2m = _shifted(s2, c2, sd2, cd2)
     s1e, c1e = _shifted(s1m, c1m, sd1, cd1)
     s2e, c2e = _shifted(s2m, c2m, sd2, cd2)
+    k = (k * p[P_DIST_TORQUE_SCALE], k * p[P_DIST_FORCE_SCALE])
     return (_disturbance_from(s1, c1, s2, c2, k, u), _disturbance_from(s1m, c1m, s2m, c2m, k, u),
             _disturbance_from(s1e, c1e, s2e, c2e, k, u))
 

@@ -27,6 +27,11 @@ BOUNDARY_CORLESS_LEITMANN = 0  # switch on gamma ||s|| vs eps, inner branch gamm
 BOUNDARY_LITERAL = 1  # switch on ||s|| vs eps as printed, inner branch gamma s / eps
 REGRESSOR_XI = 0  # Eq. 55a-b as printed: ||xi_tilde_j||
 REGRESSOR_PSI = 1  # the proof's (Eq. 58) ||psi_j||
+SWITCHING_SAT = 0  # TSMC's K_H sat(s, eps), the boundary layer of Remark 2 (Eq. 42)
+SWITCHING_SGN = 1  # TSMC's K_H sgn(s) as printed in Eq. 37
+#: Range of a law's length unit (m; 1 = SI, 1000 = km): beta and nu are divided by it
+#: inside the law (docs/model.md §5.6); the gains' ``length_unit_m`` is validated to it.
+LENGTH_UNIT_RANGE = ((">=", 1e-3), ("<=", 1e6))
 
 # --- the laws the kernel knows ---------------------------------------------------------
 LAW_NONE = 0
@@ -39,14 +44,16 @@ LAW_CODES = {"avftc": LAW_AVFTC, "tsmc": LAW_TSMC}
 AV_GAMMA, AV_P, AV_L = 0, 6, 12  # 6 each, Gamma scheduled
 AV_R, AV_RHO, AV_RHO1, AV_RHO2, AV_EPS = 18, 19, 20, 21, 22
 AV_BOUNDARY, AV_REGRESSOR, AV_LIMIT, AV_PERIOD = 23, 24, 25, 26
-AV_SIZE = 27
+AV_UNIT = 27  # the law's length unit (m): 1 metres, 1000 kilometres
+AV_SIZE = 28
 AV_STATE_SIZE = 4  # the estimates k1, k2, c1, c2
 # TSMC parameter vector (``TS_*`` offsets): gains and the NOMINAL model
 TS_GAMMA, TS_KH = 0, 6  # 6 each
 TS_R, TS_EPS, TS_DELTA = 12, 13, 14
 TS_J, TS_M = 15, 24  # nominal inertia (9, row-major) and mass
 TS_MU, TS_J2, TS_RE, TS_GG_ON, TS_J2_ON = 25, 26, 27, 28, 29
-TS_SIZE = 30
+TS_UNIT, TS_SWITCHING = 30, 31  # the law's length unit (m); SWITCHING_SAT or SWITCHING_SGN
+TS_SIZE = 32
 #: Room for the state of any law in the per-episode accumulator.
 LAW_STATE_SIZE = AV_STATE_SIZE
 #: Offset, in a law's parameter block, of its initial state (AVFTC: k1(0), k2(0), c1(0),
@@ -57,6 +64,16 @@ LAW_PARAMS_SIZE = LAW_STATE0 + LAW_STATE_SIZE
 
 LAW_OK = 0
 LAW_DIVERGED = 1  # an adaptive estimate became non-finite or exceeded its limit
+
+
+@njit(cache=True)
+def in_length_unit(v, unit):
+    """A 6-vector [rotational; translational] with its translational half divided by
+    ``unit`` (m): SI values in the law's length unit (1000: kilometres). Exact for 1."""
+    out = v.copy()
+    for i in range(3, 6):
+        out[i] = v[i] / unit
+    return out
 
 
 @njit(cache=True)
@@ -91,8 +108,15 @@ def robust_term(s_j, gamma_j, epsilon, boundary):
 
 
 @njit(cache=True)
-def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, boundary, regressor):
-    """Eq. 53-55. ``est = [k1, k2, c1, c2]``. Returns (u_c, est_dot, s)."""
+def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, boundary, regressor,
+              unit=1.0):
+    """Eq. 53-55. ``est = [k1, k2, c1, c2]``. Returns (u_c, est_dot, s).
+
+    ``unit``: the law's length unit (m). beta and nu enter in that unit, the law runs
+    there, and its force (kg unit/s^2) is converted back to N (docs/model.md §5.6); s and
+    the estimates' rates are in the law's units. 1 (metres) is the identity."""
+    eta = in_length_unit(eta, unit)
+    xi_rel = in_length_unit(xi_rel, unit)
     s = sliding_variable(eta, xi_rel, gamma, r)
     k1, k2, c1, c2 = est[0], est[1], est[2], est[3]
     psi_tau = np.concatenate((gamma[:3] * eta[:3], xi_rel[:3]))
@@ -102,6 +126,8 @@ def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, bounda
     u_s = np.concatenate((robust_term(s_tau, rho * c1 * k1 * n_psi_tau, epsilon, boundary),
                           robust_term(s_phi, rho * c2 * k2 * n_psi_phi, epsilon, boundary)))
     u = -p * s - l * lie.sig(s, r) - u_s
+    for i in range(3, 6):
+        u[i] = u[i] * unit  # kg unit/s^2 -> N
     n_s_tau, n_s_phi = lie.norm(s_tau), lie.norm(s_phi)
     if regressor == REGRESSOR_XI:
         reg_tau, reg_phi = lie.norm(xi_rel[:3]), lie.norm(xi_rel[3:])
@@ -115,9 +141,17 @@ def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, bounda
 
 @njit(cache=True)
 def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, gg_on, j2_on,
-             gamma, r, k_h, epsilon, delta):
-    """Eq. 37. ``J`` (3,3) and ``m`` are the nominal model. Returns (u_c, s)."""
-    s = sliding_variable(eta, xi_rel, gamma, r)
+             gamma, r, k_h, epsilon, delta, unit=1.0, switching=SWITCHING_SAT):
+    """Eq. 37. ``J`` (3,3) and ``m`` are the nominal model. Returns (u_c, s).
+
+    ``unit``: the length unit (m) of the sliding surface: s, K G(eta) xi_rel and the
+    switching term are computed with beta and nu in that unit and their translational
+    parts converted back to SI (docs/model.md §5.6); the model terms are physical, so
+    they do not depend on it. ``switching``: SWITCHING_SAT (K_H sat(s, eps), Remark 2)
+    or SWITCHING_SGN (K_H sgn(s), Eq. 37 as printed)."""
+    eta_l = in_length_unit(eta, unit)
+    xi_l = in_length_unit(xi_rel, unit)
+    s = sliding_variable(eta_l, xi_l, gamma, r)
     u_g = np.array(gravity_inputs(R.ravel(), b[0], b[1], b[2], J.ravel(), m, mu, j2, r_earth,
                                   gg_on, j2_on))
     omega, nu = xi[:3], xi[3:]
@@ -125,12 +159,20 @@ def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, g
     rigid[:3] = np.cross(lie.mat_vec(J, omega), omega)
     rigid[3:] = m * np.cross(nu, omega)
     Ad_inv = inverse_relative_adjoint(Q, X)
+    surface = terminal_gain(eta_l, gamma, r, delta) * lie.mat_vec(lie.G(eta_l), xi_l)
+    if switching == SWITCHING_SGN:
+        switch = k_h * np.sign(s)  # sgn(s), sgn(0) = 0
+    else:
+        switch = k_h * lie.sat(s, epsilon)
+    for i in range(3, 6):  # back to SI: unit/s^2 -> m/s^2, kg unit/s^2 -> N
+        surface[i] = surface[i] * unit
+        switch[i] = switch[i] * unit
     accel = (lie.mat_vec(lie.ad(xi), lie.mat_vec(Ad_inv, xi0)) - lie.mat_vec(Ad_inv, xi0_dot)
-             + terminal_gain(eta, gamma, r, delta) * lie.mat_vec(lie.G(eta), xi_rel))
+             + surface)
     inertia_accel = np.empty(6)  # I (...), I = diag(J, m I3)
     inertia_accel[:3] = lie.mat_vec(J, accel[:3])
     inertia_accel[3:] = m * accel[3:]
-    return -(u_g + rigid + inertia_accel + k_h * lie.sat(s, epsilon)), s
+    return -(u_g + rigid + inertia_accel + switch), s
 
 
 @njit(cache=True)
@@ -142,7 +184,7 @@ def avftc_step(eta, xi_rel, params, state, u_out):
                               params[AV_P:AV_P + 6], params[AV_L:AV_L + 6], params[AV_R],
                               params[AV_RHO], params[AV_RHO1], params[AV_RHO2],
                               params[AV_EPS], int(params[AV_BOUNDARY]),
-                              int(params[AV_REGRESSOR]))
+                              int(params[AV_REGRESSOR]), params[AV_UNIT])
     new = state + params[AV_PERIOD] * est_dot
     for i in range(AV_STATE_SIZE):
         if not (math.isfinite(new[i]) and abs(new[i]) <= params[AV_LIMIT]):
@@ -168,7 +210,8 @@ def tsmc_step(x, t, eta, xi_rel, params, p, u_out):
     u, _ = tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, params[TS_M], params[TS_MU],
                     params[TS_J2], params[TS_RE], params[TS_GG_ON] != 0.0,
                     params[TS_J2_ON] != 0.0, params[TS_GAMMA:TS_GAMMA + 6], params[TS_R],
-                    params[TS_KH:TS_KH + 6], params[TS_EPS], params[TS_DELTA])
+                    params[TS_KH:TS_KH + 6], params[TS_EPS], params[TS_DELTA],
+                    params[TS_UNIT], int(params[TS_SWITCHING]))
     for i in range(6):
         u_out[i] = u[i]
     return LAW_OK

@@ -47,4 +47,6 @@ P_LEADER_JINV = 17  # its inverse, 9 entries
 P_FOLLOWER_M = 26  # follower TRUE mass (kg)
 P_FOLLOWER_J = 27  # follower TRUE inertia, 9 entries
 P_FOLLOWER_JINV = 36  # its inverse, 9 entries
-PARAM_SIZE = 45
+P_DIST_TORQUE_SCALE = 45  # extra multiplier of the Eq. 68 torque only (on top of P_DIST_SCALE)
+P_DIST_FORCE_SCALE = 46  # extra multiplier of the Eq. 69 force only (on top of P_DIST_SCALE)
+PARAM_SIZE = 47

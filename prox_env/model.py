@@ -15,7 +15,8 @@ import numpy as np
 
 from . import lie
 from .config import Scenario
-from .layout import (FOLLOWER, LEADER, P_DIST_PHASE, P_DIST_SCALE, P_FOLLOWER_J,
+from .layout import (FOLLOWER, LEADER, P_DIST_FORCE_SCALE, P_DIST_PHASE, P_DIST_SCALE,
+                     P_DIST_TORQUE_SCALE, P_FOLLOWER_J,
                      P_FOLLOWER_JINV, P_FOLLOWER_M, P_GG_ON, P_J2, P_J2_ON, P_LEADER_J,
                      P_LEADER_JINV, P_LEADER_M, P_MU, P_RE, PARAM_SIZE, S_B, S_OMEGA,
                      S_R, S_V, STATE_SIZE)
@@ -39,6 +40,8 @@ def pack_params(scenario: Scenario, *, follower_inertia, follower_mass,
     p[P_GG_ON] = float(scenario.perturbations.gravity_gradient)
     p[P_DIST_SCALE] = dist.scale if dist.enabled else 0.0
     p[P_DIST_PHASE] = disturbance_phase
+    p[P_DIST_TORQUE_SCALE] = dist.torque_scale
+    p[P_DIST_FORCE_SCALE] = dist.force_scale
     p[P_LEADER_M] = scenario.leader.mass
     p[P_LEADER_J:P_LEADER_J + 9] = J0.ravel()
     p[P_LEADER_JINV:P_LEADER_JINV + 9] = np.linalg.inv(J0).ravel()
@@ -85,6 +88,38 @@ def leader_initial_rate(scenario: Scenario, omega_L) -> np.ndarray:
     return np.asarray(scenario.leader.angular_velocity, dtype=float)
 
 
+def lvlh_frame(b0, v0):
+    """(C, omega_o) of the LVLH frame of an orbit at ECI position ``b0`` (m) and velocity
+    ``v0`` (m/s): C (3, 3) has the LVLH axes as columns in ECI, x radial (b0/|b0|), z the
+    orbit normal (b0 x v0), y = z x x (along-track); omega_o (3,) is the frame's angular
+    velocity in ECI, (b0 x v0)/|b0|^2 (rad/s)."""
+    b0 = np.asarray(b0, dtype=float)
+    h = np.cross(b0, np.asarray(v0, dtype=float))
+    x = b0 / np.linalg.norm(b0)
+    z = h / np.linalg.norm(h)
+    C = np.column_stack([x, np.cross(z, x), z])
+    return C, h / float(b0 @ b0)
+
+
+def table2_velocities(scenario: Scenario, position, velocity, angular_velocity, R0, b0, v0):
+    """(Ẋ(0), Q ω̃(0)) in leader axes from the Table 2 velocities as given, read in the
+    frame ``initial_relative.frame`` [D10]: "leader" returns them unchanged; "lvlh" takes
+    ``velocity`` as the relative velocity seen in the LVLH frame of the leader's orbit at
+    t = 0 (LVLH components, :func:`lvlh_frame`) and ``angular_velocity`` as the relative
+    rate in LVLH components. The inertial relative velocity is then
+    C v + omega_o x (R0 X), and Ẋ = R0ᵀ (that) − Ω⁰ × X (Eq. 24 with b = b⁰ + R⁰ X)."""
+    X_dot = np.asarray(velocity, dtype=float)
+    omega_L = np.asarray(angular_velocity, dtype=float)
+    if scenario.initial_relative.frame == "leader":
+        return X_dot, omega_L
+    X = np.asarray(position, dtype=float)
+    C, omega_o = lvlh_frame(b0, v0)
+    omega_L = R0.T @ (C @ omega_L)
+    Omega0 = leader_initial_rate(scenario, omega_L)
+    v_rel = C @ X_dot + np.cross(omega_o, R0 @ X)
+    return R0.T @ v_rel - np.cross(Omega0, X), omega_L
+
+
 def initial_state(scenario: Scenario, *, position, velocity, attitude,
                   angular_velocity) -> np.ndarray:
     """Two-body state at t = 0 from the Table 2 relative state (layout of
@@ -92,14 +127,14 @@ def initial_state(scenario: Scenario, *, position, velocity, attitude,
 
     ``position`` X(0) and ``velocity`` dX/dt(0) = Q nu_tilde(0) are in leader axes,
     ``angular_velocity`` is Q omega_tilde(0) in leader axes, ``attitude`` is Q(0)
-    (:func:`relative_attitude`). The leader starts from its Table 1 orbit with the
-    rate of :func:`leader_initial_rate`.
+    (:func:`relative_attitude`); with ``initial_relative.frame: lvlh`` both velocities
+    are first converted from LVLH (:func:`table2_velocities`). The leader starts from its
+    Table 1 orbit with the rate of :func:`leader_initial_rate`.
     """
     X = np.asarray(position, dtype=float)
-    X_dot = np.asarray(velocity, dtype=float)
-    omega_L = np.asarray(angular_velocity, dtype=float)
     Q = np.asarray(attitude, dtype=float)
     R0, b0, v0 = leader_initial_state(scenario)
+    X_dot, omega_L = table2_velocities(scenario, X, velocity, angular_velocity, R0, b0, v0)
     Omega0 = leader_initial_rate(scenario, omega_L)
     nu0 = R0.T @ v0
     omega_tilde = Q.T @ omega_L

@@ -23,7 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from .dynamics import MAX_ROTATION_PER_STEP, SUBSTEP_REFERENCE_RATE
-from .layout import (FOLLOWER, LEADER, P_DIST_PHASE, P_DIST_SCALE, P_FOLLOWER_J,
+from .layout import (FOLLOWER, LEADER, P_DIST_FORCE_SCALE, P_DIST_PHASE, P_DIST_SCALE,
+                     P_DIST_TORQUE_SCALE, P_FOLLOWER_J,
                      P_FOLLOWER_M, P_GG_ON, P_J2, P_J2_ON, P_LEADER_J, P_LEADER_M,
                      P_MU, P_RE, S_B, S_OMEGA, S_R, S_V)
 
@@ -104,6 +105,8 @@ def state_derivative_ref(x, t, u, params):
     J0 = params[P_LEADER_J:P_LEADER_J + 9].reshape(3, 3)
     J1 = params[P_FOLLOWER_J:P_FOLLOWER_J + 9].reshape(3, 3)
     d = params[P_DIST_SCALE] * disturbance_ref(t + params[P_DIST_PHASE])
+    d[:3] *= params[P_DIST_TORQUE_SCALE]
+    d[3:] *= params[P_DIST_FORCE_SCALE]
     return np.concatenate([
         _body_derivative(x[LEADER:LEADER + 18], J0, params[P_LEADER_M], params, np.zeros(6)),
         _body_derivative(x[FOLLOWER:FOLLOWER + 18], J1, params[P_FOLLOWER_M], params, u + d),

@@ -159,7 +159,7 @@ def test_results_json(repro):
                 assert e["max"] >= e["initial"] and not e["escaped"]
     assert {r["tf_s"] for r in results["runs"] if r["controller"] == "avftc"} == {300.0, 600.0,
                                                                                  1800.0}
-    assert set(results["wall_time_s"]) == {"simulate", "figures", "total"}
+    assert set(results["wall_time_s"]) == {"simulate", "figures", "bounds", "total"}
 
 
 def test_results_csv(repro):
