@@ -22,7 +22,11 @@ class ControllerDiverged(RuntimeError):
 
 @runtime_checkable
 class Controller(Protocol):
-    def reset(self) -> None: ...
+    """What the simulation and the env adaptor require of a controller: ``reset()`` and
+    ``__call__(snapshot) -> u_cmd`` (module docstring)."""
+
+    def reset(self) -> None:
+        """Start a new run: clear any internal state (adaptive estimates, filters)."""
 
     def __call__(self, snapshot: ControlSnapshot) -> np.ndarray: ...
 
@@ -33,6 +37,7 @@ class ZeroController:
     name = "zero"
 
     def reset(self) -> None:
+        """Nothing to reset: the controller has no state."""
         pass
 
     def __call__(self, snapshot: ControlSnapshot) -> np.ndarray:

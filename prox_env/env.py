@@ -201,6 +201,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
 
     @property
     def control_period(self) -> float:
+        """Zero-order-hold period of the action (s): each step lasts this long."""
         return self.setup.scenario.integration.control_period
 
     @property
@@ -248,6 +249,8 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
 
     # ---------------------------------------------------------------- Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode: ``(observation, info)``. ``seed`` reseeds ``np_random``;
+        ``options`` pins initial conditions (Starting State in the class docstring)."""
         super().reset(seed=seed)
         cond = sample_episode(self.np_random, self.setup.scenario, self.setup.randomization,
                               options)
@@ -264,6 +267,8 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
         return self._obs.copy(), reset_info(self._out)
 
     def step(self, action):
+        """Apply ``action`` for one control period: ``(observation, reward, terminated,
+        truncated, info)`` (the class docstring says what each holds)."""
         action = as_action(action, (6,))
         if self._status != STATUS_RUNNING:
             raise RuntimeError(
@@ -285,6 +290,8 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
                 status == STATUS_TIME_LIMIT, step_info(o, status))
 
     def render(self):
+        """An (H, W, 3) uint8 image of the relative pose and the trail so far
+        (``render_mode="rgb_array"``); None without a render mode."""
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
@@ -299,6 +306,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
                                      att_err_deg=float(self._out[O_ATT_ERR]))
 
     def close(self):
+        """Release the renderer, if one was made."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

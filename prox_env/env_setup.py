@@ -183,22 +183,27 @@ class EnvSetup:
 
     @property
     def randomization(self) -> RandomizationRanges | None:
+        """The episode ranges (None: the scenario's fixed case)."""
         return self.options.randomization
 
     @property
     def reward_weights(self) -> RewardWeights:
+        """The reward weights the kernel scores with."""
         return self.options.reward_weights
 
     @property
     def keep_out_radius(self) -> float:
+        """Radius (m) of the keep-out sphere around the leader (collision)."""
         return self.options.keep_out_radius
 
     @property
     def max_range(self) -> float:
+        """Separation (m) beyond which an episode terminates (out of range)."""
         return self.options.max_range
 
     @property
     def n_control_steps(self) -> int:
+        """Control steps of a whole episode, t_f / control_period."""
         return self.scenario.integration.n_control_steps
 
 

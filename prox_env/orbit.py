@@ -68,6 +68,8 @@ def rv_to_elements(r, v, mu):
 
 
 def true_to_mean_anomaly(nu, e):
+    """Mean anomaly M (rad) of the true anomaly ``nu`` (rad) on an elliptic orbit of
+    eccentricity ``e``."""
     E = 2.0 * math.atan2(math.sqrt(1 - e) * math.sin(nu / 2), math.sqrt(1 + e) * math.cos(nu / 2))
     return E - e * math.sin(E)
 
@@ -93,4 +95,6 @@ def kepler_propagate(r0, v0, t, mu):
 
 
 def orbital_period(a, mu):
+    """Period (s) of an orbit of semi-major axis ``a`` (m) about a body of gravitational
+    parameter ``mu`` (m^3/s^2)."""
     return 2 * math.pi * math.sqrt(a**3 / mu)

@@ -65,6 +65,9 @@ class ControllerPolicy:
     def predict(self, observation: np.ndarray, state: Any = None,
                 episode_start: np.ndarray | bool | None = None,
                 deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """``(action, None)``: the controller's command for the env's current state, as a
+        fraction of the limits; ``observation`` only fixes the batch shape (the class docstring
+        says when the controller is reset)."""
         obs = np.asarray(observation)
         batched = obs.ndim == 2
         if batched and obs.shape[0] != 1:

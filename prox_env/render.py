@@ -68,4 +68,5 @@ class PoseRenderer:
         return np.asarray(self.canvas.buffer_rgba())[:, :, :3].copy()
 
     def close(self) -> None:
+        """Clear the figure."""
         self.figure.clear()

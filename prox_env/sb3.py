@@ -68,6 +68,8 @@ class SB3VecEnv(VecEnv):
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
 
     def reset(self):
+        """Reset every row (with the seeds and options given through ``seed()`` /
+        ``set_options()``); returns the observations."""
         seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
         options = self._options[0] if self._options else {}
         if any(o != options for o in self._options):
@@ -79,9 +81,12 @@ class SB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
+        """Keep ``actions`` for the next :meth:`step_wait`."""
         self._actions = actions
 
     def step_wait(self):
+        """Step every row: ``(observations, rewards, dones, infos)`` in SB3's conventions
+        (module docstring)."""
         obs, rewards, terminated, truncated, infos = self.venv.step(self._actions)
         dones = terminated | truncated
         out: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
@@ -96,6 +101,7 @@ class SB3VecEnv(VecEnv):
         return obs, rewards.astype(np.float32), dones, out
 
     def close(self) -> None:
+        """Close the vector env."""
         self.venv.close()
 
     def _count(self, indices: VecEnvIndices) -> int:
@@ -106,21 +112,26 @@ class SB3VecEnv(VecEnv):
         return len(list(indices) if isinstance(indices, Iterable) else [indices])
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The vector env's attribute, once per requested index."""
         return [getattr(self.venv, attr_name)] * self._count(indices)
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set the vector env's attribute (one for every row)."""
         setattr(self.venv, attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None,
                    **method_kwargs) -> list[Any]:
+        """Call the vector env's method once; its result, once per requested index."""
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
         return [result] * self._count(indices)
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
                        indices: VecEnvIndices = None) -> list[bool]:
+        """False for every index: the rows are not separate wrapped envs."""
         return [False] * self._count(indices)
 
     def get_images(self):
+        """Not supported: the vector env does not render."""
         raise NotImplementedError("the vector env does not render")
 
 

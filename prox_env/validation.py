@@ -46,6 +46,7 @@ _OPS = {
 
 
 def fmt(x: float) -> str:
+    """``x`` in the short ``%g`` form of the messages."""
     return f"{x:g}"
 
 
@@ -60,6 +61,7 @@ def describe_bounds(bounds: Sequence[Bound]) -> str:
 
 
 def type_name(value: Any) -> str:
+    """The name of the type of ``value``, for messages."""
     return type(value).__name__
 
 
@@ -76,6 +78,7 @@ def real(path: str, value: Any, *bounds: Bound) -> float:
 
 
 def positive(path: str, value: Any) -> float:
+    """A finite real number > 0."""
     return real(path, value, (">", 0.0))
 
 
@@ -103,18 +106,21 @@ def interval(path: str, value: Any, lo_bound: float = -math.inf,
 
 
 def boolean(path: str, value: Any) -> bool:
+    """A bool (numpy's accepted; 0 and 1 are not booleans)."""
     if not isinstance(value, (bool, np.bool_)):
         raise ConfigError(f"{path} must be true or false, got {type_name(value)} {value!r}")
     return bool(value)
 
 
 def text(path: str, value: Any) -> str:
+    """A non-empty string."""
     if not isinstance(value, str) or not value.strip():
         raise ConfigError(f"{path} must be a non-empty string, got {type_name(value)} {value!r}")
     return value
 
 
 def choice(path: str, value: Any, choices: Sequence[str]) -> str:
+    """One of the strings ``choices``."""
     if not isinstance(value, str) or value not in choices:
         allowed = ", ".join(repr(c) for c in choices)
         raise ConfigError(f"{path} must be one of {allowed}, got {value!r}")
@@ -122,6 +128,7 @@ def choice(path: str, value: Any, choices: Sequence[str]) -> str:
 
 
 def is_sequence(value: Any) -> bool:
+    """Whether ``value`` is a list-like of values (a sequence or an array, not a string)."""
     return isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes))
 
 
@@ -135,6 +142,7 @@ def vector(path: str, value: Any, n: int, *bounds: Bound) -> tuple[float, ...]:
 
 
 def nonzero_vector(path: str, value: Any, n: int) -> tuple[float, ...]:
+    """Exactly ``n`` finite reals, not all zero; returned as a tuple."""
     vec = vector(path, value, n)
     if not any(vec):
         raise ConfigError(f"{path} must be a nonzero vector, got {list(vec)}")

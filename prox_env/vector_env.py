@@ -116,14 +116,17 @@ class ProxOpsVectorEnv(VectorEnv):
     # ---------------------------------------------------------------- properties
     @property
     def scenario(self) -> Scenario:
+        """The scenario as the env runs it (integration set to dt / control_period / t_f)."""
         return self.setup.scenario
 
     @property
     def options(self) -> EnvOptions:
+        """The validated constructor options (the same for every row)."""
         return self.setup.options
 
     @property
     def limits(self) -> np.ndarray:
+        """Per-axis actuator limits [τ_max ×3; φ_max ×3] (N·m, N): action = u / limits."""
         return self.setup.limits.copy()
 
     @property
@@ -257,6 +260,8 @@ class ProxOpsVectorEnv(VectorEnv):
 
     # ---------------------------------------------------------------- step
     def step(self, actions):
+        """Apply ``actions`` (num_envs, 6) to every row for one control period; a finished row
+        resets as the autoreset mode says."""
         if not self._started:
             raise RuntimeError("step() before reset()")
         n = self.num_envs
