@@ -114,6 +114,7 @@ class Campaign:
 
     @property
     def axes(self) -> tuple[str, ...]:
+        """The grid's axis names, in order."""
         return tuple(self.grid)
 
     def cells(self) -> list[dict]:
@@ -123,6 +124,7 @@ class Campaign:
             if axes else [{}]
 
     def to_dict(self) -> dict:
+        """The campaign as plain data (what ``campaign.yaml`` of a run holds)."""
         d = asdict(self)
         d["policies"] = list(self.policies)
         d["grid"] = {k: list(v) for k, v in self.grid.items()}
@@ -245,6 +247,7 @@ class Chunk:
 
     @property
     def key(self) -> str:
+        """The chunk's file name stem in ``chunks/``: policy, cell and episode range."""
         return f"p{self.policy_index:02d}_c{self.cell:04d}_e{self.start:06d}-{self.stop:06d}"
 
 
@@ -491,6 +494,7 @@ def summarise(rows: list[dict], campaign: Campaign) -> list[dict]:
 
 
 def summary_markdown(summary: list[dict], campaign: Campaign) -> str:
+    """A markdown table of a campaign's summary: one row per policy and cell."""
     from prox_env.report import markdown_table
     heads = ["policy", *campaign.axes, "success (95 % CI)", "collisions", "median ‖a‖ m",
              "median ‖Θ̃‖ deg", "median Δv m/s", "p90 ‖a‖ m"]

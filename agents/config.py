@@ -156,6 +156,7 @@ class AgentConfig:
         check_hyperparams(self.algo, self.hyperparams)
 
     def to_dict(self) -> dict:
+        """Every field as plain data."""
         return dataclasses.asdict(self)
 
     def to_zoo(self) -> dict:

@@ -65,6 +65,9 @@ def make_env(env_id: str, env_kwargs: dict | None = None, policy_env_id: str | N
 
 @dataclass
 class EpisodeResult:
+    """One episode of one policy: its return, success, final status, indices and (when recorded)
+    per-step histories."""
+
     episode_return: float
     success: bool
     status: str

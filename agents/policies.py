@@ -167,6 +167,7 @@ class SB3Policy:
         self.model, self.stats, self.name = model, stats, name
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        """SB3's ``predict``, on the observation normalised as in training."""
         obs = np.asarray(observation, dtype=np.float32)
         if self.stats is not None and self.stats.norm_obs:
             obs = self.stats.normalize_obs(obs).astype(np.float32)
@@ -199,6 +200,7 @@ class PolicySpec:
 
     @property
     def is_agent(self) -> bool:
+        """Whether the spec is a trained model (not a controller)."""
         return self.algo is not None
 
 

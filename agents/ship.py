@@ -88,6 +88,7 @@ def time_to_beat(run_dir, reference: str = "avftc") -> dict:
 
 
 def ship(run_dir, dest, final: bool = False) -> Path:
+    """Copy the deliverables of ``run_dir`` into ``dest`` (module docstring); returns ``dest``."""
     run, dest = Path(run_dir), Path(dest)
     src = run if final else run / "best"
     model = src / ("model.zip" if final else "best_model.zip")
@@ -108,6 +109,7 @@ def ship(run_dir, dest, final: bool = False) -> Path:
 
 
 def main(argv=None) -> int:
+    """``python -m prox_env.agents.ship RUN_DIR DEST [--final]``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dir")
     parser.add_argument("dest")

@@ -113,6 +113,7 @@ class ResumeState:
     newest: bool = True
 
     def describe(self) -> str:
+        """One line saying which state a resume starts from."""
         return (f"resuming from {self.model} at {self.steps:,} steps (normalisation "
                 f"{self.stats or 'none'}, replay buffer {self.replay_buffer or 'none'})")
 

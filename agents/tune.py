@@ -96,14 +96,18 @@ class Sweep:
 
     @property
     def metric(self) -> str:
+        """The summary key the objective minimises or maximises."""
         return self.objective.get("minimize") or self.objective["maximize"]
 
     @property
     def direction(self) -> str:
+        """``"minimize"`` or ``"maximize"``."""
         return "minimize" if "minimize" in self.objective else "maximize"
 
 
 def load_sweep(path) -> Sweep:
+    """A :class:`Sweep` from a YAML file or a packaged name (``configs/sweeps/``); a bad key or
+    value fails at load."""
     from prox_env.config import safe_load_yaml
     path = Path(path)
     if not path.is_file():

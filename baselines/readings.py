@@ -62,6 +62,7 @@ class Reading:
 
     @property
     def override_dict(self) -> dict[str, Any]:
+        """The overrides as a dict (dotted path -> value)."""
         return dict(self.overrides)
 
     @property

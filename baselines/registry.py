@@ -61,6 +61,8 @@ def controller_names() -> tuple[str, ...]:
 
 
 def controller_entry(name: str) -> ControllerEntry:
+    """The registry entry of controller ``name``; ValueError naming the registered ones if there
+    is none."""
     try:
         return _REGISTRY[name]
     except KeyError:

@@ -555,6 +555,8 @@ class RunCache:
 
     @staticmethod
     def key(spec: RunSpec, scenario, controller) -> str:
+        """What decides a run's result: the scenario (less its name and controllers), the
+        controller and its resolved settings."""
         d = scenario.to_dict()
         d.pop("name", None)
         d.pop("controllers", None)

@@ -21,6 +21,7 @@ class RandomController:
         self.reset()
 
     def reset(self) -> None:
+        """Restart the random stream from the seed: every run draws the same commands."""
         self._rng = np.random.default_rng(self.seed)
 
     def __call__(self, snapshot: ControlSnapshot) -> np.ndarray:

@@ -60,6 +60,8 @@ SATURATION_WARNING_FRACTION = 0.1
 
 
 def cmd_simulate(args) -> int:
+    """``prox-env simulate``: one run of a scenario with one controller; prints the Table 3
+    metrics and writes the time histories (exit 1 if the run ended non-finite)."""
     from prox_env.report import dumps_json, prepare_output_file
     from prox_env.sim import simulate
 
@@ -146,6 +148,7 @@ def cmd_scenario(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    """``prox-env bench``: print the speed figures (``--json``: one object)."""
     from .bench import BENCH_UNITS, run_benchmarks
 
     figures = run_benchmarks(args.scenario, quick=args.quick)
@@ -250,6 +253,8 @@ def positive_int(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``prox-env`` argument parser: every subcommand and flag (docs/cli.md is generated
+    from it)."""
     from prox_env.baselines import controller_names
 
     common = argparse.ArgumentParser(add_help=False)
@@ -332,6 +337,8 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv=None) -> int:
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); returns the exit status (0,
+    1: the run failed, 2: a bad argument, file or configuration, 130: interrupted)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -14,6 +14,8 @@ DEFAULT_ROBUSTNESS_OUT = "results/robustness"
 
 
 def cmd_train(args) -> int:
+    """``prox-env train``: train an agent into a run directory (exit 130 after Ctrl-C, with its
+    state saved)."""
     from prox_env.agents.train import TrainingInterrupted, train_from_cli
 
     from . import EXIT_INTERRUPTED
@@ -54,6 +56,8 @@ def env_kwargs_from_args(args) -> dict:
 
 
 def cmd_evaluate(args) -> int:
+    """``prox-env evaluate``: score policies on one env; results.json, results.csv and plots in
+    ``--out``."""
     from prox_env.agents.evaluate import evaluate, markdown_table, write_results
     from prox_env.report import prepare_output_dir
     out = prepare_output_dir(args.out or DEFAULT_EVALUATE_OUT, force=args.force,
@@ -86,6 +90,7 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    """``prox-env compare``: the leaderboard, paper case and randomised episodes."""
     from prox_env.agents.evaluate import compare, leaderboard, markdown_table
     from prox_env.report import prepare_output_dir
     out = prepare_output_dir(args.out or DEFAULT_COMPARE_OUT, force=args.force,
@@ -102,6 +107,7 @@ def cmd_compare(args) -> int:
 
 
 def cmd_robustness(args) -> int:
+    """``prox-env robustness``: every policy on held-out variants of the randomised task."""
     from prox_env.agents.evaluate import robustness, robustness_table, write_results
     from prox_env.report import prepare_output_dir
     out = prepare_output_dir(args.out or DEFAULT_ROBUSTNESS_OUT, force=args.force,
@@ -120,6 +126,8 @@ def cmd_robustness(args) -> int:
 
 
 def cmd_campaign(args) -> int:
+    """``prox-env campaign``: a Monte-Carlo campaign, local or on Ray (``--resume`` runs only
+    its missing chunks)."""
     from prox_env.agents.campaign import CampaignInterrupted, load_campaign, run_campaign
     from prox_env.report import prepare_output_dir
 
@@ -150,6 +158,8 @@ def cmd_campaign(args) -> int:
 
 
 def cmd_tune(args) -> int:
+    """``prox-env tune``: an Optuna sweep, local or on Ray Tune; prints the best value and
+    parameters."""
     from prox_env.agents.tune import load_sweep, run_sweep
     from prox_env.report import prepare_output_dir
     sweep = load_sweep(args.sweep)
