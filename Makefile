@@ -39,5 +39,16 @@ rllib-check:
 wheel-check: venv
 	bash .ci/wheel_check.sh
 
+# the documentation site into build/site (mkdocs build --strict: any warning or broken
+# link fails) and the docstring-coverage check of the public API (interrogate >= 95 %)
+.PHONY: docs
+$(VENV)/.docs-installed: $(VENV)/.installed pyproject.toml
+	$(PIP) install -q -e '.[docs]'
+	touch $@
+
+docs: $(VENV)/.docs-installed
+	$(VENV)/bin/interrogate prox_env baselines agents cli
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
 clean:
 	rm -rf $(VENV) .venv-rllib build *.egg-info
