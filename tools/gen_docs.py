@@ -21,8 +21,9 @@ and adds the pages to the site in memory. To look at them as files::
 The same file is the site's griffe extension (``RuntimeDocstrings``, mkdocstrings'
 ``extensions:``): for the API reference it renders the reST-style roles of the
 docstrings (``:class:`~prox_env.env.ProxOpsEnv```) as cross-references, links
-"docs/model.md §N" to that section of the model page, and takes a docstring that the
-code completes at import (the env manual's tables) from the imported object.
+"docs/model.md §N" to that section of the model page, reads the ``#:`` comments above
+constants and dataclass fields as their docstrings, and takes a docstring that the code
+completes at import (the env manual's tables) from the imported object.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ API_SOURCE_TREE = REPO / "build" / "api-src"
 SUBPACKAGES = ("baselines", "agents", "cli", "configs")
 #: argparse wraps its usage lines at $COLUMNS: fixed, so the page does not depend on the
 #: terminal that built it.
-USAGE_COLUMNS = "88"
+USAGE_COLUMNS = "80"
 
 # --------------------------------------------------------------------------------------
 # Text conversions shared by the generated pages and the API reference
@@ -565,8 +566,9 @@ except ImportError:  # the docs extra is not installed: the page generators stil
 if _griffe is not None:
     class RuntimeDocstrings(_griffe.Extension):
         """Docstrings for the API reference: reST roles as cross-references,
-        "docs/model.md §N" as links, and the imported docstring where the code
-        completes one at import (``X.__doc__ = ...``)."""
+        "docs/model.md §N" as links, ``#:`` comments as the docstrings of the attributes
+        they precede, and the imported docstring where the code completes one at import
+        (``X.__doc__ = ...``)."""
 
         def __init__(self) -> None:
             super().__init__()
@@ -586,6 +588,8 @@ if _griffe is not None:
                     return False
 
             for obj in self._walk(pkg):
+                if obj.docstring is None and obj.is_attribute:
+                    self._comment_docstring(obj)
                 if obj.docstring is None:
                     continue
                 self._runtime_docstring(obj)
@@ -611,6 +615,24 @@ if _griffe is not None:
                 if member.is_alias:
                     continue
                 yield from self._walk(member, seen)
+
+        @staticmethod
+        def _comment_docstring(attr) -> None:
+            """The ``#:`` comment lines right above an attribute (Sphinx's form, which the
+            code uses for constants and dataclass fields) as its docstring."""
+            try:
+                lines = attr.module.lines
+            except Exception:  # noqa: BLE001 (no source)
+                return
+            if not attr.lineno or attr.lineno > len(lines):
+                return
+            comment = []
+            i = attr.lineno - 2
+            while i >= 0 and lines[i].strip().startswith("#:"):
+                comment.insert(0, lines[i].strip()[2:].strip())
+                i -= 1
+            if comment:
+                attr.docstring = _griffe.Docstring("\n".join(comment), parent=attr)
 
         @staticmethod
         def _runtime_docstring(obj) -> None:
