@@ -86,7 +86,7 @@ class AVFTCGains(Section):
     estimate_limit: float = 1e12
     #: Length unit (m) the law works in: β̃ and ν̃ are divided by it, the law (s, ψ, the
     #: estimates) runs in that unit and its force is multiplied by it back to N
-    #: (docs/model.md §5.6). 1 = metres (SI, the default); 1000 = kilometres, the reading of
+    #: (docs/reproduction.md §5). 1 = metres (SI, the default); 1000 = kilometres, the reading of
     #: an implementation in the paper's printed km (μ, a, R⊕), in [1e-3, 1e6].
     length_unit_m: float = 1.0
 

@@ -13,20 +13,27 @@ dH/dt = R (M_g + τ_c + τ_d) (Eq. 17), so over any window [t₁, t_f]
 
 A follower that *holds* the target over the window has R = R⁰, Ω = Ω⁰ and b = b⁰ + R⁰ p_f
 (Q = I, ω̃ = 0), all known from the leader alone. With those the right side is the **hold
-bound** B_τ(t₁) (:meth:`EffortBounds.hold_bound`). Before t₁ the attitude is unknown, but
-the follower must still get from H(0) to H_d(t₁), against at most ∫‖τ_d‖ + M̄_g of external
-torque impulse (M̄_g = 3μ(λ_max − λ_min)/(2r³) bounds the gravity-gradient torque at any
-attitude): the **slew bound** B_s(t₁) = max(0, ‖H_d(t₁) − H(0)‖ − ∫_0^{t₁}(‖τ_d‖ + M̄_g) dt).
-A run that holds from t₁ on therefore spends at least T(t₁) = B_s(t₁) + B_τ(t₁) in all
-(:meth:`EffortBounds.total_bound`). A real controller holds only to within ‖Θ̃‖ ≤ θ̄,
-‖ω̃‖ ≤ w̄, which takes off at most (:meth:`EffortBounds.margin`)
+bound** B_τ(t₁) (:meth:`EffortBounds.hold_bound`).
 
-    2‖J‖(w̄ + 2θ̄ max‖Ω⁰‖) + θ̄ ∫‖M_g + τ_d‖ dt
+Before t₁ the attitude is unknown, but the follower must still get from rest, H(0), to the
+held H_d(t₁) and turn through the angle φ(t₁) between R(0) and R⁰(t₁), against at most
+e(t₁) = ∫_0^{t₁}(‖τ_d‖ + M̄_g) dt of external torque impulse (M̄_g = 3μ(λ_max − λ_min)/(2r³)
+bounds the gravity-gradient torque at any attitude). Turning through φ in t₁ needs a rate,
+hence a momentum, of at least φ/t₁ · λ_min somewhere in between (∫‖Ω‖ dt ≥ φ and
+‖Ω‖ ≤ ‖H‖/λ_min), which must be gained from H(0) and then brought to H_d(t₁). The **slew
+bound** is
 
-(‖R − R⁰‖ ≤ θ̄ and ‖H − H_d‖ ≤ ‖J‖(‖ω̃‖ + 2‖Θ̃‖ ‖Ω⁰‖)). The exact torque of perfect holding,
-τ_req = J Ω̇⁰ − (J Ω⁰) × Ω⁰ − M_g − τ_d (body axes, with J⁰ Ω̇⁰ = (J⁰ Ω⁰) × Ω⁰ + M_g⁰ for the
-leader), gives the **hold cost** C_τ(t₁) = ∫‖τ_req‖ dt ≥ B_τ(t₁): what an ideal controller
-that tracked exactly from t₁ would spend.
+    B_s(t₁) = max(0, ‖H_d(t₁) − H(0)‖ − e,  2 λ_min φ/t₁ − ‖H_d(t₁)‖ − ‖H(0)‖ − e)
+
+(:meth:`EffortBounds.slew_bound`), and a run that holds the target from t₁ on spends at least
+T(t₁) = B_s(t₁) + B_τ(t₁) in all (:meth:`EffortBounds.total_bound`). A real controller holds
+only to within ‖Θ̃‖ ≤ θ̄, ‖ω̃‖ ≤ w̄; each method takes θ̄ and w̄ and lowers its bound by what
+that allows: ‖H − H_d‖ ≤ ‖J‖(w̄ + 2θ̄ max‖Ω⁰‖) at each end, ‖R − R⁰‖ ≤ θ̄ inside the integral
+(θ̄ ∫‖M_g + τ_d‖ dt), and φ − θ̄ for the angle.
+
+The exact torque of perfect holding, τ_req = J Ω̇⁰ − (J Ω⁰) × Ω⁰ − M_g − τ_d (body axes, with
+J⁰ Ω̇⁰ = (J⁰ Ω⁰) × Ω⁰ + M_g⁰ for the leader), gives the **hold cost** C_τ(t₁) = ∫‖τ_req‖ dt ≥
+B_τ(t₁): what an ideal controller that tracked exactly from t₁ would spend.
 
 **Force: Δv.** In ECI the relative velocity w = v − v⁰ obeys
 dw/dt = g(b) − g(b⁰) + R (φ_c + φ_d) / m (point mass and J2; the second-order gravity
@@ -43,12 +50,14 @@ end-state errors loosen it by ‖ν̃(t_f)‖ + max‖Ω⁰‖ ‖a(t_f)‖ (:me
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from prox_env.config import Scenario, apply_overrides
+from prox_env import lie
 from prox_env.dynamics import disturbance, gravity_wrench, j2_acceleration
 from prox_env.model import leader_initial_rate, leader_initial_state, table2_velocities
 from prox_env.sim import simulate
@@ -154,6 +163,8 @@ class EffortBounds:
             _cumulative(t, np.linalg.norm(M_g + tau_d, axis=1))[-1])
         R_f0, W_f0 = traj.follower_R[0], traj.follower_xi[0, :3]
         self._H0 = R_f0 @ J @ W_f0
+        self._phi = np.array([np.linalg.norm(lie.log_so3(R_f0.T @ R)) for R in R0])
+        self.min_inertia = float(lam[0])
         self.disturbance_torque_impulse = float(np.linalg.norm(_cumulative(t, tau_d)[-1]))
         self.disturbance_torque_integral = float(
             _cumulative(t, np.linalg.norm(tau_d, axis=1))[-1])
@@ -184,40 +195,58 @@ class EffortBounds:
         i = int(np.searchsorted(self.t, float(t1) - 1e-9))
         return min(i, self.t.size - 1)
 
-    def hold_bound(self, t1: float) -> float:
-        """B_τ(t₁) (N·m·s): the torque impulse holding the target over [t₁, t_f] needs."""
+    def _end_slack(self, theta: float, omega: float) -> float:
+        """‖J‖(w̄ + 2θ̄ max‖Ω⁰‖): how far H can be from H_d at one end of a hold."""
+        return self.inertia_norm * (omega + 2.0 * theta * self.max_leader_rate)
+
+    def hold_bound(self, t1: float, theta_max_rad: float = 0.0,
+                   omega_max_radps: float = 0.0) -> float:
+        """B_τ(t₁) (N·m·s): the torque impulse holding the target over [t₁, t_f] needs,
+        lowered for a hold to within θ̄ = ``theta_max_rad``, w̄ = ``omega_max_radps``."""
         i = self._index(t1)
-        return float(np.linalg.norm(self._H_d[-1] - self._H_d[i]
-                                    - (self._ext[-1] - self._ext[i])))
+        b = float(np.linalg.norm(self._H_d[-1] - self._H_d[i] - (self._ext[-1] - self._ext[i])))
+        return b - 2.0 * self._end_slack(theta_max_rad, omega_max_radps) \
+            - theta_max_rad * self.external_torque_integral
 
     def hold_cost(self, t1: float) -> float:
         """C_τ(t₁) (N·m·s): ∫‖τ_req‖ dt over [t₁, t_f], the torque of perfect holding."""
         i = self._index(t1)
         return float(self._cost[-1] - self._cost[i])
 
-    def slew_bound(self, t1: float) -> float:
-        """B_s(t₁) (N·m·s): the least torque impulse that takes the follower from H(0) to the
-        held H_d(t₁) over [0, t₁], whatever its attitude meanwhile."""
+    def slew_bound(self, t1: float, theta_max_rad: float = 0.0,
+                   omega_max_radps: float = 0.0) -> float:
+        """B_s(t₁) (N·m·s): the least torque impulse over [0, t₁] that brings the follower from
+        its initial state to the held attitude and momentum at t₁ (to within θ̄, w̄),
+        whatever it does meanwhile."""
         i = self._index(t1)
-        return max(0.0, float(np.linalg.norm(self._H_d[i] - self._H0)) - float(self._slew_ext[i]))
+        e = float(self._slew_ext[i])
+        dh = self._end_slack(theta_max_rad, omega_max_radps)
+        h_d, h_0 = float(np.linalg.norm(self._H_d[i])), float(np.linalg.norm(self._H0))
+        momentum = float(np.linalg.norm(self._H_d[i] - self._H0)) - dh - e
+        t, angle = float(self.t[i]), max(0.0, float(self._phi[i]) - theta_max_rad)
+        if t == 0.0:  # holding from t = 0 needs R(0) = R⁰(0): impossible unless it already is
+            return math.inf if angle > 0.0 else max(0.0, momentum)
+        turn = 2.0 * self.min_inertia * angle / t - h_d - dh - h_0 - e
+        return max(0.0, momentum, turn)
 
-    def total_bound(self, t1: float) -> float:
+    def total_bound(self, t1: float, theta_max_rad: float = 0.0,
+                    omega_max_radps: float = 0.0) -> float:
         """T(t₁) = B_s(t₁) + B_τ(t₁) (N·m·s): the least ∫_0^{t_f}‖τ_c‖ dt of a run that holds
-        the target from t₁ on."""
-        return self.slew_bound(t1) + self.hold_bound(t1)
+        the target from t₁ on (to within θ̄, w̄)."""
+        return (self.slew_bound(t1, theta_max_rad, omega_max_radps)
+                + self.hold_bound(t1, theta_max_rad, omega_max_radps))
 
-    def margin(self, theta_max_rad: float, omega_max_radps: float) -> float:
-        """What holding only to within ‖Θ̃‖ ≤ θ̄ and ‖ω̃‖ ≤ w̄ can take off B_τ and T (N·m·s)."""
-        return (2.0 * self.inertia_norm * (omega_max_radps + 2.0 * theta_max_rad
-                                           * self.max_leader_rate)
-                + theta_max_rad * self.external_torque_integral)
+    def turn_angle(self, t1: float) -> float:
+        """φ(t₁) (rad): the angle between the follower's initial attitude and R⁰(t₁)."""
+        return float(self._phi[self._index(t1)])
 
-    def hold_start_for(self, effort_Nms: float, step_s: float = 10.0):
-        """The first hold start t₁ on a grid of ``step_s`` with T(t₁) ≤ ``effort_Nms``: a run
-        that spends ``effort_Nms`` in all cannot have held the target from any earlier grid
-        time. 0.0 if T(0) ≤ effort; None if no t₁ < t_f qualifies."""
+    def hold_start_for(self, effort_Nms: float, step_s: float = 10.0,
+                       theta_max_rad: float = 0.0, omega_max_radps: float = 0.0):
+        """The first hold start t₁ on a grid of ``step_s`` with T(t₁) ≤ ``effort_Nms`` (holding
+        to within θ̄, w̄): a run that spends ``effort_Nms`` in all cannot have held the target
+        from any earlier grid time. 0.0 if T(0) ≤ effort; None if no t₁ < t_f qualifies."""
         for t1 in np.arange(0.0, self.tf, step_s):
-            if self.total_bound(t1) <= effort_Nms:
+            if self.total_bound(t1, theta_max_rad, omega_max_radps) <= effort_Nms:
                 return float(t1)
         return None
 
@@ -232,7 +261,7 @@ class EffortBounds:
         """The figures as a JSON-ready dict (SI units; curve at ``hold_starts_s``)."""
         curve = [{"t1_s": float(t1), "hold_bound_Nms": self.hold_bound(t1),
                   "slew_bound_Nms": self.slew_bound(t1), "total_bound_Nms": self.total_bound(t1),
-                  "hold_cost_Nms": self.hold_cost(t1)}
+                  "hold_cost_Nms": self.hold_cost(t1), "turn_angle_rad": self.turn_angle(t1)}
                  for t1 in sorted(set(self.settings.hold_starts_s)) if t1 < self.tf]
         return {
             "tf_s": self.tf,
@@ -262,8 +291,8 @@ def run_check(bounds: EffortBounds, traj) -> dict:
     to within θ̄ = ``theta_max_rad`` and w̄ = ``omega_max_radps`` (maxima over the hold).
 
     * ``torque_hold_Nms``: its ∫‖τ_c‖ dt over [t_hold, t_f] (applied torque, exact sums),
-      to compare with ``hold_bound_Nms`` − ``margin_Nms`` (B_τ(t_hold) less the margin);
-    * ``torque_total_Nms`` (the Table 3 index) against ``total_bound_Nms`` − ``margin_Nms``;
+      against ``hold_bound_Nms`` (B_τ(t_hold) for a hold to within θ̄, w̄);
+    * ``torque_total_Nms`` (the Table 3 index) against ``total_bound_Nms`` (T(t_hold));
     * ``delta_v_mps`` against ``delta_v_bound_mps`` − ``end_slack_mps``, with
       ``max_range_m`` (the largest ‖X‖ flown) ≤ ``x_max_m`` the bound's assumption;
     * ``respects``: all three hold (None when the run never holds).
@@ -275,8 +304,8 @@ def run_check(bounds: EffortBounds, traj) -> dict:
     tau = np.linalg.norm(traj.u_applied[:-1, :3], axis=1) * period  # row k held over [t_k, t_k+1)
     X = np.einsum("nji,nj->ni", traj.leader_R, traj.follower_b - traj.leader_b)
     out = {"t_hold_s": None, "theta_max_rad": None, "omega_max_radps": None,
-           "torque_hold_Nms": None, "hold_bound_Nms": None, "total_bound_Nms": None,
-           "margin_Nms": None, "torque_total_Nms": float(tau.sum()),
+           "torque_hold_Nms": None, "hold_bound_Nms": None, "slew_bound_Nms": None,
+           "total_bound_Nms": None, "torque_total_Nms": float(tau.sum()),
            "delta_v_mps": float(traj.metrics["delta_v_mps"]),
            "delta_v_bound_mps": bounds.delta_v_bound,
            "end_slack_mps": bounds.end_slack(traj.metrics),
@@ -291,13 +320,14 @@ def run_check(bounds: EffortBounds, traj) -> dict:
     t_hold = float(t[k])
     theta_max = float(theta[k:].max())
     omega_max = float(np.linalg.norm(traj.xi_rel[k:, :3], axis=1).max())
-    margin = bounds.margin(theta_max, omega_max)
     i = bounds._index(t_hold)  # the bound's window starts at the next sample: a sub-window
     k_b = int(np.searchsorted(t, bounds.t[i] - 1e-9))
     out.update(t_hold_s=round(t_hold, 9), theta_max_rad=theta_max, omega_max_radps=omega_max,
-               torque_hold_Nms=float(tau[k_b:].sum()), hold_bound_Nms=bounds.hold_bound(t_hold),
-               total_bound_Nms=bounds.total_bound(t_hold), margin_Nms=margin)
-    out["respects"] = bool(out["torque_hold_Nms"] >= out["hold_bound_Nms"] - margin
-                           and out["torque_total_Nms"] >= out["total_bound_Nms"] - margin
+               torque_hold_Nms=float(tau[k_b:].sum()),
+               hold_bound_Nms=bounds.hold_bound(t_hold, theta_max, omega_max),
+               slew_bound_Nms=bounds.slew_bound(t_hold, theta_max, omega_max),
+               total_bound_Nms=bounds.total_bound(t_hold, theta_max, omega_max))
+    out["respects"] = bool(out["torque_hold_Nms"] >= out["hold_bound_Nms"]
+                           and out["torque_total_Nms"] >= out["total_bound_Nms"]
                            and dv_ok)
     return out

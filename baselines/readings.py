@@ -27,10 +27,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from prox_env.config import (ConfigError, Scenario, apply_overrides, default_scenario,
                              parse_overrides, safe_load_yaml)
+
+from prox_env.validation import Section, real
 
 from .registry import check_scenario
 
@@ -191,7 +193,7 @@ TABLE4_RUNS = ("avftc_tf300", "avftc_tf600", "avftc_tf1800")
 
 
 @dataclass(frozen=True)
-class SensitivitySettings:
+class SensitivitySettings(Section):
     """The sensitivity sweep of ``prox-env reproduce --readings`` (docs/reproduction.md §4).
 
     Each parameter p is scaled by (1 − h) and (1 + h) around the paper defaults, and the
@@ -201,6 +203,8 @@ class SensitivitySettings:
     measured change of the reaching time t_reach (the boundary-layer entry ``first_entry_s``
     of :mod:`baselines.reproduce`): S = Δ log I / Δ log t_reach.
     """
+
+    _PATH: ClassVar[str] = "sensitivity"
 
     #: Relative step h of Γ (both controllers' ``gamma``, all six entries, before the
     #: [D11] schedule), in (0, 0.5].
@@ -217,9 +221,7 @@ class SensitivitySettings:
     def __post_init__(self) -> None:
         for name, hi in (("gamma_step", 0.5), ("r_step", 0.05), ("disturbance_step", 0.5),
                          ("torque_disturbance_step", 0.5), ("range_step", 0.5)):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and 0.0 < v <= hi):
-                raise ConfigError(f"sensitivity.{name} must be in (0, {hi:g}], got {v!r}")
+            self._norm(name, real, (">", 0.0), ("<=", hi))
 
 
 #: The swept parameters: name -> (step field, label).

@@ -1,7 +1,9 @@
-"""Reproduce the paper's Tables 3-4 and Figs. 2-6 on the paper scenario (docs/model.md §6-7).
+"""Reproduce the paper's Tables 3-4 and Figs. 2-6 on the paper scenario (docs/model.md §6-7),
+the effort bounds, and the paper cases under alternative readings (docs/reproduction.md).
 
     prox-env reproduce --out results          # command line
     results = reproduce("results")            # Python; returns the results dict
+    prox-env reproduce --readings [NAME ...] [--combine]   # reproduce_readings()
 
 Four closed-loop runs, each from a packaged scenario (the [D11] Γ schedule is
 applied by the controllers' ``from_scenario``):
@@ -23,6 +25,16 @@ Files written to ``out_dir``:
 * ``tables.md``: Tables 3 and 4 as markdown (published | reproduced | ratio per column);
 * ``fig2_translational_errors.png`` ... ``fig6_relative_trajectory.png``
   (:mod:`baselines.figures`).
+
+``results["bounds"]`` (and a table in ``tables.md``) holds, for each t_f, the physical lower
+bounds on ∫‖τ_c‖dt and Δv of :mod:`baselines.bounds` beside the published and reproduced
+effort (:func:`paper_bounds`).
+
+:func:`reproduce_readings` runs the paper cases under each reading of
+:mod:`baselines.readings` (and each pair), scores them against Tables 3-4
+(:func:`closeness`, :func:`ordering`), sweeps the sensitivities of the defaults
+(:func:`sensitivity_sweep`) and writes ``readings.md``, ``readings.csv``, ``readings.json``
+and ``sensitivity.csv``.
 
 **Boundary-layer entry time.** For each run, with ε the controller's ``epsilon``
 (0.98 for both laws in the paper scenario) and s = [s_τ; s_φ] the sliding
@@ -497,8 +509,18 @@ def format_bounds(entries: list, style: str = "markdown") -> str:
                          _g(b["delta_v_bound_mps"]), _g(pub.get("delta_v_mps")),
                          _g(chk["delta_v_mps"] if chk else None)])
     if style == "markdown":
-        return markdown_table(header, rows, align=["l"] + ["r"] * (len(header) - 1),
-                              title="Effort bounds (docs/reproduction.md §3)")
+        table = markdown_table(header, rows, align=["l"] + ["r"] * (len(header) - 1),
+                               title="Effort bounds (docs/reproduction.md §3)")
+        curve = [[f"{e['tf_s']:g}", f"{c['t1_s']:g}", _g(c["hold_bound_Nms"]),
+                  _g(c["slew_bound_Nms"], missing="∞"), _g(c["total_bound_Nms"], missing="∞"),
+                  _g(c["hold_cost_Nms"]),
+                  f"{math.degrees(c['turn_angle_rad']):.1f}"]
+                 for e in entries for c in e["bounds"]["torque_curve"]]
+        return table + "\n\n" + markdown_table(
+            ["t_f (s)", "hold from t₁ (s)", "B_τ(t₁)", "B_s(t₁)", "T(t₁) = B_s + B_τ",
+             "C_τ(t₁)", "φ(t₁) (deg)"], curve, align=["r"] * 7,
+            title="Torque bounds of a run that holds the target from t₁ on (N·m·s; ∞: it "
+                  "starts 120° away, so it cannot hold from t = 0)")
     ascii_header = ["tf (s)", "B_tau hold", "C_tau hold", "|int tau_d|", "pub int|tau|",
                     "pub t1*", "rep int|tau|", "dv bound", "pub dv", "rep dv"]
     widths = [max(len(r[i]) for r in [ascii_header] + rows) for i in range(len(ascii_header))]

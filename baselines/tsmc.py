@@ -50,7 +50,7 @@ class TSMCGains(Section):
     #: Guard δ in |η̃_i|^(r−1) → max(|η̃_i|, δ)^(r−1), > 0 [D4] (in the law's units).
     delta: float = 1e-6
     #: Length unit (m) of the sliding surface: β̃ and ν̃ are divided by it in s, K G(η̃) ξ̃
-    #: and the switching term, whose forces are multiplied back to N (docs/model.md §5.6).
+    #: and the switching term, whose forces are multiplied back to N (docs/reproduction.md §5).
     #: 1 = metres (SI, the default); 1000 = kilometres, in [1e-3, 1e6].
     length_unit_m: float = 1.0
     #: Switching function of K_H (·): "sat" (sat(s, ε), the boundary layer of Remark 2,

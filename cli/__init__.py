@@ -194,7 +194,7 @@ def cmd_reproduce(args) -> int:
                                + files["figures"]))
     w = results["wall_time_s"]
     print(f"wall time {w['total']:.1f} s (simulate {w['simulate']:.1f} s, "
-          f"figures {w['figures']:.1f} s)")
+          f"figures {w['figures']:.1f} s, bounds {w['bounds']:.1f} s)")
     return 0 if all(rec["status"] == "ok" for rec in results["runs"]) else EXIT_FAILED
 
 

@@ -270,11 +270,11 @@ class InitialRelative(Section):
     #: Initial relative angular velocity Q ω̃(0) (rad/s, leader body axes) [D10].
     angular_velocity: Vec3 = (3.105e-3, 1.397e-3, 1.891e-3)
     #: Frame of the two Table 2 velocities [D10]: "leader" (as printed: ``velocity`` is
-    #: Ẋ(0) and ``angular_velocity`` is Q ω̃(0), leader body axes) or "lvlh" (both in the
-    #: LVLH frame of the leader's orbit at t = 0, x radial, z orbit normal, and relative to
-    #: its rotation: ``velocity`` is the relative velocity seen in LVLH, ``angular_velocity``
-    #: the follower's rate relative to the leader, LVLH components; docs/model.md §6).
-    #: ``position`` stays in leader axes in both.
+    #: Ẋ(0) and ``angular_velocity`` is Q ω̃(0), leader body axes) or "lvlh": ``velocity``
+    #: is the relative velocity as seen in the LVLH frame of the leader's orbit at t = 0
+    #: (x radial, z orbit normal) and ``angular_velocity`` the follower's rate relative to
+    #: the leader, both in LVLH components (docs/reproduction.md §5). ``position`` stays in
+    #: leader axes in both.
     frame: str = "leader"
 
     def __post_init__(self) -> None:

@@ -30,7 +30,7 @@ REGRESSOR_PSI = 1  # the proof's (Eq. 58) ||psi_j||
 SWITCHING_SAT = 0  # TSMC's K_H sat(s, eps), the boundary layer of Remark 2 (Eq. 42)
 SWITCHING_SGN = 1  # TSMC's K_H sgn(s) as printed in Eq. 37
 #: Range of a law's length unit (m; 1 = SI, 1000 = km): beta and nu are divided by it
-#: inside the law (docs/model.md §5.6); the gains' ``length_unit_m`` is validated to it.
+#: inside the law (docs/reproduction.md §5); the gains' ``length_unit_m`` is validated to it.
 LENGTH_UNIT_RANGE = ((">=", 1e-3), ("<=", 1e6))
 
 # --- the laws the kernel knows ---------------------------------------------------------
@@ -113,7 +113,7 @@ def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, bounda
     """Eq. 53-55. ``est = [k1, k2, c1, c2]``. Returns (u_c, est_dot, s).
 
     ``unit``: the law's length unit (m). beta and nu enter in that unit, the law runs
-    there, and its force (kg unit/s^2) is converted back to N (docs/model.md §5.6); s and
+    there, and its force (kg unit/s^2) is converted back to N (docs/reproduction.md §5); s and
     the estimates' rates are in the law's units. 1 (metres) is the identity."""
     eta = in_length_unit(eta, unit)
     xi_rel = in_length_unit(xi_rel, unit)
@@ -146,7 +146,7 @@ def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, g
 
     ``unit``: the length unit (m) of the sliding surface: s, K G(eta) xi_rel and the
     switching term are computed with beta and nu in that unit and their translational
-    parts converted back to SI (docs/model.md §5.6); the model terms are physical, so
+    parts converted back to SI (docs/reproduction.md §5); the model terms are physical, so
     they do not depend on it. ``switching``: SWITCHING_SAT (K_H sat(s, eps), Remark 2)
     or SWITCHING_SGN (K_H sgn(s), Eq. 37 as printed)."""
     eta_l = in_length_unit(eta, unit)

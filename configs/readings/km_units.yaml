@@ -1,5 +1,5 @@
 # The authors' code working in kilometres: both controllers' sliding surfaces see β̃ and ν̃
-# in km, and their forces are converted back to N (docs/model.md §5.6).
+# in km, and their forces are converted back to N (docs/reproduction.md §5).
 title: sliding surfaces in kilometres (length_unit_m = 1000)
 cites: >-
   "μ is the gravitational constant of the Earth (398,600.44 km³ s⁻²)"; Table 1 "Semi-major

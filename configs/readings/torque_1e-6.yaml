@@ -2,8 +2,8 @@
 title: "disturbance torque × 10⁻⁶ N·m (Eq. 68 exponent)"
 cites: >-
   Eq. 68 "τ_d(t) = [3 + sin(πt/125) + 4 sin(πt/200); ...] 10⁵ Nm" (the extraction drops the
-  minus sign of the exponent; the 1800 s torque impulse 0.1339 N m s needs a late hold start under the
-  10⁻⁵ reading, docs/reproduction.md §3)
+  exponent's minus sign); Table 4 "0.1339" N·m·s at 1800 s, below the 0.145 N·m·s that
+  holding attitude over the whole flight takes under 10⁻⁵ (docs/reproduction.md §3)
 contradicts: >-
   Eq. 68's exponent as extracted, "10⁵ Nm", read as 10⁻⁵ (docs/model.md [D2])
 overrides:
