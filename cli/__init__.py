@@ -171,6 +171,10 @@ def cmd_reproduce(args) -> int:
                             ("--cases", args.cases is not None)):
             if given:
                 raise ValueError(f"{flag} needs --readings")
+    if args.readings is not None:  # a bad reading fails before the folder is made
+        from prox_env.baselines.readings import load_reading
+        for name in args.readings:
+            load_reading(name)
     out = prepare_output_dir(args.out or DEFAULT_REPRODUCE_OUT, force=args.force,
                              default=args.out is None)
     if args.readings is not None:
