@@ -245,7 +245,7 @@ def sample_episode(rng: np.random.Generator, scenario: Scenario,
 
 
 def episode_arrays(scenario: Scenario, conditions: EpisodeConditions | None = None):
-    """(x0 (36,), params (45,)): the initial two-body state and the parameter vector of
+    """(x0 (36,), params (PARAM_SIZE,)): the initial two-body state and the parameter vector of
     :mod:`prox_env.layout` for an episode with ``conditions`` (default: the scenario's
     own, :func:`paper_conditions`)."""
     if conditions is None:
