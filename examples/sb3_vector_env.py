@@ -4,6 +4,8 @@
 (the batched kernel, no subprocesses) as an SB3 ``VecEnv``; ``VecMonitor`` adds episode
 returns to the logs and ``VecNormalize`` normalises the observations, as the shipped
 agents train (``prox-env bench`` measures the vector env's speed against the single env).
+The batched kernel splits the rows over numba's threads; on a machine busy with other
+work, ``make_sb3_vec_env(..., parallel=False)`` (one thread) can be faster.
 
     python examples/sb3_vector_env.py
 
@@ -14,6 +16,7 @@ import os
 import time
 
 import numpy as np
+import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -27,6 +30,7 @@ ENV_KWARGS = {"tf": 20.0} if TINY else {}
 
 
 def main() -> None:
+    torch.set_num_threads(1)  # small networks: one thread is fastest (the shipped agents too)
     native = make_sb3_vec_env("prox_env/ProxOps-v0", num_envs=N_ENVS, seed=0, **ENV_KWARGS)
     venv = VecNormalize(VecMonitor(native), norm_obs=True, norm_reward=False)
     model = PPO("MlpPolicy", venv, n_steps=32 if TINY else 256, batch_size=64, seed=0,
