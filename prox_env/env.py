@@ -40,20 +40,28 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     Molniya orbit, with its attitude synchronised to the leader's and zero relative
     velocity, by t_f, under saturated actuators, a periodic disturbance (Eq. 68-69)
     and an uncertain inertia and mass. The truth model integrates both bodies in
-    ECI with two-body gravity, J2 and the gravity-gradient wrench (docs/model.md §3), by RK4.
+    ECI with two-body gravity, J2 and the gravity-gradient wrench (docs/model.md §3), by
+    fixed-step RKMK4 (RK4 with the attitude on SO(3), the translation in ECI).
     Sliding-mode controllers (TSMC, AVFTC) fly the same physics through
     :class:`prox_env.policy_adapter.ControllerPolicy`.
 
-    Two registered ids share this class:
+    Registered ids of this class:
 
     * `prox_env/ProxOps-v0`: each reset draws the initial state, the inertia and mass
       uncertainty and the disturbance phase from the ranges of `randomization`.
     * `prox_env/ProxOpsPaper-v0`: the paper's fixed case (`randomization=None`):
       `load_scenario("paper_tf600")`, docs/model.md §6 initial state and parameters.
+    * `prox_env/ProxOps-v1`, `prox_env/ProxOpsPaper-v1`: the same tasks with the v1
+      action path and observation (`action_filter_s` = 3 s, `observation="v1"`).
+
+    The residual ids `prox_env/ProxOpsResidual-v1` / `ProxOpsResidualPaper-v1`
+    (:mod:`prox_env.baselines.residual`) add the action to AVFTC's command.
 
     ## Action Space
     `Box(-1, 1, (6,), float32)`: the commanded wrench u_cmd = action * [τ_max; φ_max]
-    as a fraction of the scenario's per-axis limits, torque first (docs/model.md §1). The
+    as a fraction of the scenario's per-axis limits, torque first (docs/model.md §1)
+    (v1: the action passes the filter first; residual: u_cmd = sat(u_law) +
+    action_scale · f · limits). The
     actuator saturation sat(u_cmd) (Eq. 44) is the only clip, so |action| > 1 is
     accepted and saturates. float64 actions are used as given (never rounded to
     float32). A non-finite action or a wrong shape raises `ValueError`.
@@ -137,7 +145,18 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     A bad value raises `ValueError` naming the argument; an unknown one `TypeError`.
 
     ## Version History
-    * v0: Initial version.
+    * v1 (0.2.0): the action passes a first-order low-pass filter (`action_filter_s`,
+      3 s) and the observation appends the filter state (19 entries); the residual ids
+      add the action, scaled by `action_scale` (0.2), to AVFTC's command clipped to the
+      limits, and also observe the controller's next command (25 entries). The task,
+      the physics and the benchmark reward are v0's.
+    * v0 (0.2.0): the truth model integrates translation in ECI and the attitude by
+      RKMK4 (within 1 cm / 1e-6 rad of a converged solution at any spin the actuators
+      allow); runs leaving the model's validity end with a status (`not_orthonormal`,
+      `unbound_orbit`, `rate_beyond_validated`); `info` gains `min_separation_m`,
+      `u_law`, `reward_rate`, `reward_fuel` (0 in the benchmark reward). Paper-case
+      numbers agree with 0.1.0 to the digits printed.
+    * v0 (0.1.0): Initial version.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
