@@ -21,7 +21,7 @@ from numba import njit
 from . import lie
 from .dynamics import follower_acceleration, gravity_inputs
 from .layout import FOLLOWER, LEADER, S_B, S_R
-from .relative import body_twist, inverse_relative_adjoint, relative_pose, tracking_error, relative_twist
+from .relative import body_twist, relative_pose, tracking_error, relative_twist
 
 BOUNDARY_CORLESS_LEITMANN = 0  # switch on gamma ||s|| vs eps, inner branch gamma^2 s / eps
 BOUNDARY_LITERAL = 1  # switch on ||s|| vs eps as printed, inner branch gamma s / eps
@@ -140,6 +140,20 @@ def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, bounda
 
 
 @njit(cache=True)
+def inverse_adjoint_apply(Q, X, zeta):
+    """Ad_{h^-1} zeta for h = [[Q, X], [0, 1]]: [Q^T z_w; Q^T (z_v + z_w x X)], the
+    product of :func:`prox_env.relative.inverse_relative_adjoint` with a vector."""
+    out = np.empty(6)
+    w = zeta[:3]
+    c = np.cross(w, X)
+    for i in range(3):
+        out[i] = Q[0, i] * w[0] + Q[1, i] * w[1] + Q[2, i] * w[2]
+        out[3 + i] = (Q[0, i] * (zeta[3] + c[0]) + Q[1, i] * (zeta[4] + c[1])
+                      + Q[2, i] * (zeta[5] + c[2]))
+    return out
+
+
+@njit(cache=True)
 def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, gg_on, j2_on,
              gamma, r, k_h, epsilon, delta, unit=1.0, switching=SWITCHING_SAT):
     """Eq. 37. ``J`` (3,3) and ``m`` are the nominal model. Returns (u_c, s).
@@ -158,8 +172,7 @@ def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, g
     rigid = np.empty(6)  # ad*_xi I xi, evaluated as [(J Omega) x Omega; m nu x Omega]
     rigid[:3] = np.cross(lie.mat_vec(J, omega), omega)
     rigid[3:] = m * np.cross(nu, omega)
-    Ad_inv = inverse_relative_adjoint(Q, X)
-    surface = terminal_gain(eta_l, gamma, r, delta) * lie.mat_vec(lie.G(eta_l), xi_l)
+    surface = terminal_gain(eta_l, gamma, r, delta) * lie.G_apply(eta_l, xi_l)
     if switching == SWITCHING_SGN:
         switch = k_h * np.sign(s)  # sgn(s), sgn(0) = 0
     else:
@@ -167,8 +180,9 @@ def tsmc_law(eta, xi_rel, Q, X, R, b, xi, xi0, xi0_dot, J, m, mu, j2, r_earth, g
     for i in range(3, 6):  # back to SI: unit/s^2 -> m/s^2, kg unit/s^2 -> N
         surface[i] = surface[i] * unit
         switch[i] = switch[i] * unit
-    accel = (lie.mat_vec(lie.ad(xi), lie.mat_vec(Ad_inv, xi0)) - lie.mat_vec(Ad_inv, xi0_dot)
-             + surface)
+    # Ad_{h^-1} zeta = [Q^T z_w; Q^T (z_v + z_w x X)] for h = [[Q, X], [0, 1]] (Eq. 24)
+    accel = (lie.ad_apply(xi, inverse_adjoint_apply(Q, X, xi0))
+             - inverse_adjoint_apply(Q, X, xi0_dot) + surface)
     inertia_accel = np.empty(6)  # I (...), I = diag(J, m I3)
     inertia_accel[:3] = lie.mat_vec(J, accel[:3])
     inertia_accel[3:] = m * accel[3:]

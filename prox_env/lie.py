@@ -322,6 +322,33 @@ def G(eta):
 
 
 @numba.njit(cache=True)
+def ad_apply(xi, zeta):
+    """ad_xi zeta = [Omega x z_w; nu x z_w + Omega x z_v] without forming the matrix."""
+    out = np.empty(6)
+    wx, wy, wz, vx, vy, vz = xi[0], xi[1], xi[2], xi[3], xi[4], xi[5]
+    ax, ay, az, bx, by, bz = zeta[0], zeta[1], zeta[2], zeta[3], zeta[4], zeta[5]
+    out[0] = wy * az - wz * ay
+    out[1] = wz * ax - wx * az
+    out[2] = wx * ay - wy * ax
+    out[3] = vy * az - vz * ay + wy * bz - wz * by
+    out[4] = vz * ax - vx * az + wz * bx - wx * bz
+    out[5] = vx * ay - vy * ax + wx * by - wy * bx
+    return out
+
+
+@numba.njit(cache=True)
+def G_apply(eta, v):
+    """G(eta) v = v + 1/2 ad v + alpha ad^2 v + beta ad^4 v (ad = ad_eta, Eq. 70) by
+    repeated :func:`ad_apply`: the product of :func:`G` with a vector, in ~100 flops
+    instead of two 6x6 matrix products."""
+    alpha, beta = _g_coeffs(_norm3(eta[:3]))
+    w1 = ad_apply(eta, v)
+    w2 = ad_apply(eta, w1)
+    w4 = ad_apply(eta, ad_apply(eta, w2))
+    return v + 0.5 * w1 + alpha * w2 + beta * w4
+
+
+@numba.njit(cache=True)
 def G_block(eta):
     """Block form of G (Eq. 71): [[A, 0], [T, A]], A = I + 1/2[Theta]x + c[Theta]x^2,
 

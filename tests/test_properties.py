@@ -148,3 +148,19 @@ def test_scenario_load_dump_load_round_trip(tmp_path_factory, overrides):
     assert scenario_from_dict(yaml.safe_load(path.read_text())) == s
     assert apply_overrides(s, {}) == s
     hash(s)
+
+
+@SETTINGS
+@given(etas, twists)
+def test_matrix_free_products_equal_the_matrices(eta, v):
+    """G_apply, ad_apply and the inverse adjoint's product (what TSMC uses) equal the
+    matrices of Eq. 70, 13 and 24 applied to a vector."""
+    from prox_env.laws import inverse_adjoint_apply
+    from prox_env.relative import inverse_relative_adjoint
+    scale = 1.0 + np.abs(lie.G(eta)).max()
+    np.testing.assert_allclose(lie.G_apply(eta, v), lie.G(eta) @ v, atol=1e-12 * scale * (1 + np.abs(v).max()))
+    np.testing.assert_allclose(lie.ad_apply(eta, v), lie.ad(eta) @ v, atol=1e-12 * (1 + np.abs(eta).max() * np.abs(v).max()))
+    Q = lie.exp_so3(eta[:3])
+    X = eta[3:]
+    np.testing.assert_allclose(inverse_adjoint_apply(Q, X, v), inverse_relative_adjoint(Q, X) @ v,
+                               atol=1e-12 * (1 + np.abs(X).max() * np.abs(v).max()))
