@@ -165,10 +165,11 @@ def evaluate(specs, *, env_id: str = PAPER_ENV, episodes: int = 1, seed: int = 0
 
 def markdown_table(summaries: dict, title: str = "") -> str:
     """One row per policy: return, success, collisions, the Table 3 indices and the
-    smoothness indices (sign-flip rate, mean |Δu|, minimum separation)."""
+    smoothness indices (median sign-flip rate and mean |Δu|; the minimum separation over
+    every episode)."""
     heads = ["policy", "return (mean ± std)", "success", "collisions",
              *(f"{METRIC_LABELS[k][1]} {METRIC_LABELS[k][2]}" for k in METRIC_KEYS),
-             "sign flips", "mean abs Δu", "min sep. m"]
+             "sign flips", "mean abs Δu", "min sep. m (worst)"]
     rows = [[name, f"{s['return_mean']:.2f} ± {s['return_std']:.2f}",
              f"{100 * s['success_rate']:.0f} %", str(s.get("collisions", 0)),
              *(f"{s[k]:.4g}" for k in METRIC_KEYS),
