@@ -32,8 +32,10 @@ chunk alone, so every backend and worker count gives the same table.
 Execution: the controllers with a compiled form (AVFTC, TSMC) run in the kernel of the
 native vector env, every episode of a chunk in one batched call per control step; zero
 and random control and the trained agents (a batched ``predict``) run on the vector env
-too; any other registered controller on single envs. ``--backend ray`` sends chunks as
-Ray tasks (retried if a worker dies; numba and torch on one thread per worker).
+too; any other registered controller on single envs. ``--backend local`` runs the chunks
+in this process (the vector env's threads on the cores) or, with ``--workers N``, in N
+local worker processes of one thread each; ``--backend ray`` sends chunks as Ray tasks
+(retried if a worker dies; numba and torch on one thread per worker).
 
 Outputs in the campaign folder: ``campaign.yaml`` (what ran), ``chunks/`` (one file per
 finished chunk: Ctrl-C keeps them, ``--resume`` runs only the missing ones),
@@ -369,7 +371,8 @@ def _single_env_rows(campaign, chunk, spec, cell_kwargs, seeds) -> list[dict]:
 
 
 def _run_chunk_task(campaign_dict: dict, chunk_dict: dict) -> list[dict]:
-    """The Ray task: one chunk, numba and torch on one thread."""
+    """The task of a Ray or local worker process: one chunk, numba and torch on one
+    thread (numba's through the worker's environment or initializer)."""
     try:
         import torch
         torch.set_num_threads(1)
@@ -384,10 +387,38 @@ def _run_chunk_task(campaign_dict: dict, chunk_dict: dict) -> list[dict]:
 # --------------------------------------------------------------------------------------
 
 
-def run_local(campaign: Campaign, chunks: Sequence[Chunk], on_done) -> None:
-    """Every chunk in this process (the vector env's own threads use the cores)."""
-    for chunk in chunks:
-        on_done(chunk, run_chunk(campaign, chunk))
+def _one_thread_worker() -> None:
+    """Initializer of a local worker process: numba (and torch, in the task) on one thread,
+    as on Ray, so that N processes use N cores without oversubscribing them."""
+    import numba
+    numba.set_num_threads(1)
+
+
+def run_local(campaign: Campaign, chunks: Sequence[Chunk], on_done, *,
+              workers: int | None = None) -> None:
+    """Every chunk on this machine. ``workers`` None or 1: in this process, the vector
+    env's numba threads using the cores. ``workers`` N > 1: N worker processes (spawned),
+    each running whole chunks on one thread; on a 2-core machine two processes did about
+    25 % more episodes per second than one process with two threads (the campaigns page
+    has the figures). The rows are the same either way: a chunk's rows depend on the chunk
+    alone, and this process writes them as they arrive."""
+    if workers is None or workers == 1:
+        for chunk in chunks:
+            on_done(chunk, run_chunk(campaign, chunk))
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_one_thread_worker,
+                               mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = {pool.submit(_run_chunk_task, campaign.to_dict(), asdict(c)): c
+                   for c in chunks}
+        for future in as_completed(futures):
+            on_done(futures[future], future.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def run_ray(campaign: Campaign, chunks: Sequence[Chunk], on_done, *, address: str | None = None,
@@ -599,7 +630,7 @@ def run_campaign(campaign: Campaign, out_dir, *, backend: str = "local",
     t0 = time.perf_counter()
     try:
         if backend == "local":
-            run_local(campaign, todo, on_done)
+            run_local(campaign, todo, on_done, workers=workers)
         else:
             run_ray(campaign, todo, on_done, address=address, workers=workers)
     except KeyboardInterrupt:

@@ -179,7 +179,7 @@ def add_subcommands(add) -> None:
 
     from . import positive_int
 
-    train = add("train", help="train a PPO or SAC agent")
+    train = add("train", help="train an agent (PPO, SAC, TQC or CrossQ)")
     train.add_argument("--algo", required=True, choices=ALGOS)
     train.add_argument("--config", help="agent YAML (default: the packaged "
                                         "configs/agents/<algo>.yaml; with --resume: the run's "
@@ -254,10 +254,12 @@ def add_subcommands(add) -> None:
                                 "variants x episodes, local or on Ray")
     camp.add_argument("campaign", help="campaign YAML (or a packaged name, e.g. robustness_grid)")
     camp.add_argument("--backend", choices=("local", "ray"), default="local",
-                      help="local: the batched vector env in this process; ray: Ray tasks")
+                      help="local: the batched vector env on this machine; ray: Ray tasks")
     camp.add_argument("--address", help="join this Ray cluster (default: a local Ray)")
     camp.add_argument("--workers", type=positive_int,
-                      help="Ray workers of a local Ray (default: the cores)")
+                      help="local: N worker processes, one thread each (default: this "
+                           "process, the vector env's threads on the cores); ray: the "
+                           "workers of a local Ray (default: the cores)")
     camp.add_argument("--out", help="campaign folder (default results/campaigns/<name>)")
     camp.add_argument("--resume", action="store_true",
                       help="continue the campaign in --out: run only the missing chunks")

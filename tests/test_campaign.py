@@ -44,6 +44,11 @@ def test_rows_are_deterministic_and_complete(local_rows, tmp_path):
     assert table(again) == local_rows
 
 
+def test_local_worker_processes_give_the_same_rows(local_rows, tmp_path):
+    result = run_campaign(Campaign(**SMALL), tmp_path, workers=2, progress=False, plots=False)
+    assert table(result) == local_rows
+
+
 def test_ray_backend_gives_the_same_rows_with_a_killed_worker(local_rows, tmp_path, monkeypatch):
     pytest.importorskip("ray")
     pid_dir = tmp_path / "pids"
