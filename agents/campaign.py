@@ -390,8 +390,11 @@ def _run_chunk_task(campaign_dict: dict, chunk_dict: dict) -> list[dict]:
 def _one_thread_worker() -> None:
     """Initializer of a local worker process: numba (and torch, in the task) on one thread,
     as on Ray, so that N processes use N cores without oversubscribing them."""
+    import signal
+
     import numba
     numba.set_num_threads(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: one line, no traceback
 
 
 def run_local(campaign: Campaign, chunks: Sequence[Chunk], on_done, *,
@@ -415,8 +418,11 @@ def run_local(campaign: Campaign, chunks: Sequence[Chunk], on_done, *,
                    for c in chunks}
         for future in as_completed(futures):
             on_done(futures[future], future.result())
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+    except BaseException:  # Ctrl-C or a failed chunk: stop the workers now (the finished
+        # chunks are on disk; --resume reruns the rest)
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            process.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
         raise
     pool.shutdown(wait=True)
 
@@ -593,6 +599,9 @@ def run_campaign(campaign: Campaign, out_dir, *, backend: str = "local",
     campaign must be the same one)."""
     if backend not in ("local", "ray"):
         raise ConfigError(f"--backend must be local or ray, got {backend!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ConfigError(f"--workers must be an integer >= 1, got {workers!r}")
     out = Path(out_dir)
     chunks_dir = out / "chunks"
     record = out / "campaign.json"

@@ -49,6 +49,19 @@ def test_local_worker_processes_give_the_same_rows(local_rows, tmp_path):
     assert table(result) == local_rows
 
 
+def test_an_interrupted_local_pool_stops_its_workers():
+    import multiprocessing
+
+    def interrupt(chunk, rows):  # Ctrl-C in the parent as the first chunk comes back
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        camp.run_local(Campaign(**SMALL), camp.plan(Campaign(**SMALL)), interrupt, workers=2)
+    assert not multiprocessing.active_children()  # none left running the other chunks
+    with pytest.raises(ConfigError, match="--workers"):
+        run_campaign(Campaign(**SMALL), "unused", workers=0)
+
+
 def test_ray_backend_gives_the_same_rows_with_a_killed_worker(local_rows, tmp_path, monkeypatch):
     pytest.importorskip("ray")
     pid_dir = tmp_path / "pids"
