@@ -61,6 +61,7 @@ from typing import Any
 
 import numpy as np
 
+from prox_env.config import deep_merge
 from prox_env.scoring import METRIC_KEYS, SMOOTHNESS_KEYS, SmoothnessTracker
 from prox_env.validation import ConfigError
 
@@ -197,16 +198,6 @@ def _task_kwargs(task: str) -> dict:
     return dict(gym.spec(task).kwargs)
 
 
-def _merge(a: dict, b: dict) -> dict:
-    out = dict(a)
-    for key, value in b.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
 def cell_env_kwargs(campaign: Campaign, cell: dict) -> dict:
     """The env keyword arguments of one cell: the campaign's, then each axis value."""
     from prox_env.config import parse_overrides
@@ -228,7 +219,7 @@ def cell_env_kwargs(campaign: Campaign, cell: dict) -> dict:
                                   f"option nor a campaign axis ({', '.join(CAMPAIGN_AXES)}): "
                                   f"{exc}") from None
             add = {"scenario_overrides": {axis: value}}
-        kwargs = _merge(kwargs, add)
+        kwargs = deep_merge(kwargs, add)
     return kwargs
 
 
@@ -326,7 +317,7 @@ def run_chunk(campaign: Campaign, chunk: Chunk) -> list[dict]:
     cell = campaign.cells()[chunk.cell]
     task = {k: v for k, v in _task_kwargs(campaign.task).items() if k not in INTERFACE_KEYS}
     cell_kwargs = cell_env_kwargs(campaign, cell)
-    kwargs = _merge(task, cell_kwargs)
+    kwargs = deep_merge(task, cell_kwargs)
     seeds = [episode_seed(campaign.seed, chunk.cell, e) for e in range(chunk.start, chunk.stop)]
     n = len(seeds)
     resolved = resolve_policy(spec)

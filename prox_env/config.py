@@ -72,6 +72,7 @@ __all__ = [
     "explicit_paths",
     "apply_overrides",
     "parse_overrides",
+    "deep_merge",
     "dump_scenario",
     "packaged_scenarios",
     "safe_load_yaml",
@@ -649,18 +650,20 @@ def _is_settings_field(cls: type, name: str) -> bool:
                for f in dataclasses.fields(cls))
 
 
-def _deep_merge(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+def deep_merge(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` updated by ``update``, mappings merged key by key (recursively), anything
+    else replaced; neither input is changed."""
     out = dict(base)
     for key, value in update.items():
         if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = _deep_merge(out[key], value)
+            out[key] = deep_merge(out[key], value)
         else:
             out[key] = value
     return out
 
 
 def _apply_to_dict(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
-    result = _deep_merge({}, data)
+    result = deep_merge({}, data)
     for path, value in overrides.items():
         *parents, leaf = path.split(".")
         node = result
@@ -670,7 +673,7 @@ def _apply_to_dict(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dic
             node[part] = child
             node = child
         if isinstance(value, Mapping) and isinstance(node.get(leaf), Mapping):
-            node[leaf] = _deep_merge(node[leaf], value)  # section override merges
+            node[leaf] = deep_merge(node[leaf], value)  # section override merges
         else:
             node[leaf] = value
     return result
@@ -755,7 +758,7 @@ def _scenario_data(path_or_name, _chain: tuple[str, ...] = ()) -> tuple[dict[str
     if folder is not None and (folder / base).is_file():
         base = str(folder / base)
     base_data, _ = _scenario_data(base, _chain + (source,))
-    return _deep_merge(base_data, data), source
+    return deep_merge(base_data, data), source
 
 
 def _leaf_paths(data: Mapping[str, Any], prefix: str = "") -> set[str]:
