@@ -23,47 +23,31 @@ from ._jit_cache import ensure_fresh_cache
 
 ensure_fresh_cache()  # before any compiled kernel is loaded from the on-disk cache
 
-register(
-    id="prox_env/ProxOps-v0",
-    entry_point="prox_env.env:ProxOpsEnv",
-    vector_entry_point="prox_env.vector_env:ProxOpsVectorEnv",
-)
-register(
-    id="prox_env/ProxOpsPaper-v0",
-    entry_point="prox_env.env:ProxOpsEnv",
-    vector_entry_point="prox_env.vector_env:ProxOpsVectorEnv",
-    kwargs={"scenario": "paper_tf600", "randomization": None},
-)
+#: What a ``...Paper-vN`` id sets on top of its randomised twin: the paper's fixed case.
+_PAPER_CASE = {"scenario": "paper_tf600", "randomization": None}
+_ENV = ("prox_env.env:ProxOpsEnv", "prox_env.vector_env:ProxOpsVectorEnv")
+
+
+def _register_pair(name: str, version: str, entry_points: tuple[str, str],
+                   kwargs: dict | None = None) -> None:
+    """Register ``prox_env/{name}-{version}`` (randomised episodes) and
+    ``prox_env/{name}Paper-{version}`` (the paper case), both with ``kwargs``."""
+    entry_point, vector_entry_point = entry_points
+    for suffix, case in (("", {}), ("Paper", _PAPER_CASE)):
+        register(id=f"prox_env/{name}{suffix}-{version}", entry_point=entry_point,
+                 vector_entry_point=vector_entry_point, kwargs={**case, **(kwargs or {})})
+
+
+_register_pair("ProxOps", "v0", _ENV)
 # v1: the action path is low-pass filtered (time constant 3 s) and the observation adds
 # the filter state f (19 entries); the task, physics and benchmark reward are v0's.
-_V1 = {"observation": "v1", "action_filter_s": 3.0}
-register(
-    id="prox_env/ProxOps-v1",
-    entry_point="prox_env.env:ProxOpsEnv",
-    vector_entry_point="prox_env.vector_env:ProxOpsVectorEnv",
-    kwargs=dict(_V1),
-)
-register(
-    id="prox_env/ProxOpsPaper-v1",
-    entry_point="prox_env.env:ProxOpsEnv",
-    vector_entry_point="prox_env.vector_env:ProxOpsVectorEnv",
-    kwargs={"scenario": "paper_tf600", "randomization": None, **_V1},
-)
+_register_pair("ProxOps", "v1", _ENV, {"observation": "v1", "action_filter_s": 3.0})
 # Residual control on AVFTC (the controller's command + 0.2 x the filtered action, the
 # observation adding the base law's next command: 25 entries). The class composes a
 # baseline's compiled law with the env; its module is in prox_env.baselines (this
 # catalogue names it, the env library imports nothing from there).
-register(
-    id="prox_env/ProxOpsResidual-v1",
-    entry_point="prox_env.baselines.residual:ResidualProxOpsEnv",
-    vector_entry_point="prox_env.baselines.residual:ResidualProxOpsVectorEnv",
-)
-register(
-    id="prox_env/ProxOpsResidualPaper-v1",
-    entry_point="prox_env.baselines.residual:ResidualProxOpsEnv",
-    vector_entry_point="prox_env.baselines.residual:ResidualProxOpsVectorEnv",
-    kwargs={"scenario": "paper_tf600", "randomization": None},
-)
+_register_pair("ProxOpsResidual", "v1", ("prox_env.baselines.residual:ResidualProxOpsEnv",
+                                         "prox_env.baselines.residual:ResidualProxOpsVectorEnv"))
 
 # v0 and v1 are both maintained (v1 is not a fix of v0 but a different action path and
 # observation): gymnasium's "v0 is out of date" notice would only mislead.
