@@ -362,13 +362,10 @@ def _single_env_rows(campaign, chunk, spec, cell_kwargs, seeds) -> list[dict]:
 
 
 def _run_chunk_task(campaign_dict: dict, chunk_dict: dict) -> list[dict]:
-    """The task of a Ray or local worker process: one chunk, numba and torch on one
-    thread (numba's through the worker's environment or initializer)."""
-    try:
-        import torch
-        torch.set_num_threads(1)
-    except ImportError:
-        pass
+    """The task of a Ray or local worker process: one chunk, numba on one thread (through
+    the worker's environment or initializer); a learned policy's torch is put on one
+    thread where it is loaded (:func:`prox_env.agents.policies.load_model`), so a
+    controller-only chunk never imports torch."""
     campaign = Campaign(**{**campaign_dict, "policies": tuple(campaign_dict["policies"])})
     return run_chunk(campaign, Chunk(**chunk_dict))
 
@@ -379,8 +376,9 @@ def _run_chunk_task(campaign_dict: dict, chunk_dict: dict) -> list[dict]:
 
 
 def _one_thread_worker() -> None:
-    """Initializer of a local worker process: numba (and torch, in the task) on one thread,
-    as on Ray, so that N processes use N cores without oversubscribing them."""
+    """Initializer of a local worker process: numba on one thread (and torch, where a
+    policy loads it), as on Ray, so that N processes use N cores without oversubscribing
+    them."""
     import signal
 
     import numba
