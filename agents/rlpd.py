@@ -199,6 +199,16 @@ class RLPD(SAC):
             raise ValueError(f"critic_subset ({critic_subset}) must be <= n_critics "
                              f"({n_critics})")
 
+    def _setup_model(self) -> None:
+        # A model zip read as plain data (prox_env.agents.serialization.load_sb3_zip) has
+        # its pickled replay_buffer_class reset to None; its replay_buffer_kwargs (plain
+        # data) still say whether it mixed in demonstrations (demo_ratio): rebuild the
+        # class from them, else SB3's ReplayBuffer is handed demo_ratio and the load fails.
+        if self.replay_buffer_class is None and "demo_ratio" in (self.replay_buffer_kwargs
+                                                                 or {}):
+            self.replay_buffer_class = DemoMixReplayBuffer
+        super()._setup_model()
+
     # ------------------------------------------------------------------ demonstrations
     def load_demonstrations(self) -> Transitions | None:
         """Fill the replay buffer's demonstration part from ``demo_datasets`` (rewards of

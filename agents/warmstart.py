@@ -185,20 +185,24 @@ def warm_start(model, train_env, spec: dict, *, seed: int = 0, log=print) -> dic
 def clone(config, out, *, force: bool = False, log=print):
     """Build the model of ``config`` (an agent config path or packaged name) as ``prox-env
     train`` would, warm-start it from the config's ``warm_start`` section and save it in
-    ``out`` as a run folder at 0 steps: ``model.zip``, ``vecnormalize.pkl``,
-    ``config.yaml``, ``env_spec.json``, ``training.json`` (with the warm start's losses).
+    ``out`` as a run folder at 0 steps, each file written atomically: ``model.zip``, the
+    policy files (``policy.safetensors``, ``policy.json``: what ``evaluate`` loads),
+    ``vecnormalize.json`` (and ``.pkl``), ``config.yaml``, ``env_spec.json``,
+    ``training.json`` (with the warm start's losses and wall time).
     ``prox-env evaluate --policy ALGO:OUT`` scores it, ``prox-env demos --policy ALGO:OUT
     --expert mpc`` labels its states (DAgger), ``prox-env train --resume OUT --out NEW``
     trains on from it."""
-    import json
+    import time
 
     import torch
     import yaml
-    from stable_baselines3.common.vec_env import VecNormalize
+
+    from prox_env import files
 
     from .config import algo_class, load_agent_config, resolve_policy_kwargs
     from .envs import env_spec_record, make_training_env
-    from .train import _seed_everything, prepare_out, with_progress_discount
+    from .train import _seed_everything, prepare_out, save_model_files, with_progress_discount
+    start = time.perf_counter()
     cfg = load_agent_config(config)
     if cfg.warm_start is None:
         from .config import AgentConfigError
@@ -213,15 +217,16 @@ def clone(config, out, *, force: bool = False, log=print):
                                      policy_kwargs=resolve_policy_kwargs(cfg.policy_kwargs),
                                      seed=cfg.seed, device="cpu", **cfg.hyperparams)
         summary = warm_start(model, env, cfg.warm_start, seed=cfg.seed, log=log)
-        (out / "config.yaml").write_text(yaml.safe_dump(cfg.to_zoo(), sort_keys=False))
-        (out / "env_spec.json").write_text(json.dumps(env_spec_record(cfg.env_id,
-                                                                      cfg.env_kwargs), indent=2))
-        model.save(str(out / "model.zip"))
-        if isinstance(env, VecNormalize):
-            env.save(str(out / "vecnormalize.pkl"))
+        wall = time.perf_counter() - start
+        files.write_text(out / "config.yaml", yaml.safe_dump(cfg.to_zoo(), sort_keys=False))
+        files.write_json(out / "env_spec.json", env_spec_record(cfg.env_id, cfg.env_kwargs))
+        # main's run-folder format: model.zip, vecnormalize.json (+ .pkl for SB3 / rl-zoo)
+        # and the policy files (policy.safetensors + policy.json) that evaluate loads
+        save_model_files(model, env, out, "model.zip", "vecnormalize", cfg.algo, policy=True)
         info = {"algo": cfg.algo, "timesteps": 0, "wall_time_s": 0.0, "segments": [],
-                "demonstration_warm_start": summary, "cloned_by": "prox_env.agents.warmstart"}
-        (out / "training.json").write_text(json.dumps(info, indent=2))
+                "demonstration_warm_start": {**summary, "wall_time_s": wall},
+                "cloned_by": "prox_env.agents.warmstart"}
+        files.write_json(out / "training.json", info)
     finally:
         env.close()
     return out

@@ -222,3 +222,11 @@ def test_rlpd_trains_with_demonstrations_saves_and_loads(v1_demos, tmp_path):
     obs, _ = env.reset(seed=SEED)
     action, _ = policy.predict(obs)
     assert action.shape == (6,) and np.all(np.abs(action) <= 1.0)
+    # the model zip, read without unpickling, loads too (its demonstration buffer class
+    # rebuilt from its plain replay_buffer_kwargs) and is the same policy
+    from prox_env.agents.rlpd import RLPD
+    from prox_env.agents.serialization import load_sb3_zip
+    loaded = load_sb3_zip(RLPD, tmp_path / "run" / "model.zip", device="cpu")
+    assert loaded.replay_buffer_class is DemoMixReplayBuffer
+    zipped = make_policy(resolve_policy(f"rlpd:{tmp_path / 'run' / 'model.zip'}"), env)
+    np.testing.assert_array_equal(zipped.predict(obs)[0], action)
