@@ -12,7 +12,8 @@ without unpickling); ``model.zip`` ships too (fine-tuning resumes from it, also 
 unpickling). Also copied: ``config.yaml``,
 ``env_spec.json``, ``training.json``, ``training_curve.png`` and the evaluation
 history (of the whole run: a run continued with ``prox-env train --resume`` keeps one
-directory); not the checkpoints, replay buffers or TensorBoard logs. The shipped
+directory; a behaviour-cloned run folder of :mod:`.warmstart` has none and no curve, and
+ships with ``--final``); not the checkpoints, replay buffers or TensorBoard logs. The shipped
 training.json says which model it is and at how many steps (``shipped_timesteps``).
 """
 
@@ -102,12 +103,19 @@ def ship(run_dir, dest, final: bool = False) -> Path:
     write_policy_files(model, src, dest)
     files.copy_file(model, dest / "model.zip")
     for name in KEEP:
-        files.copy_file(run / name, dest / name)
-    files.copy_file(run / "eval" / "evaluations.npz", dest / "evaluations.npz")
+        if (run / name).is_file() or name != "training_curve.png":
+            files.copy_file(run / name, dest / name)
+    history = run / "eval" / "evaluations.npz"
+    if history.is_file():
+        files.copy_file(history, dest / "evaluations.npz")
+    elif not final:
+        raise FileNotFoundError(f"no evaluation history to ship: {history}")
     info = files.read_json(dest / "training.json")
     info["shipped"] = "final model" if final else "best model of the evaluation callback"
     info["shipped_timesteps"] = _model_timesteps(model)
-    info["time_to_beat_avftc"] = time_to_beat(run)
+    # a run folder of behaviour cloning alone (prox_env.agents.warmstart) has no
+    # evaluation history: nothing says when it beat AVFTC's selection return
+    info["time_to_beat_avftc"] = time_to_beat(run) if history.is_file() else None
     files.write_json(dest / "training.json", info)
     return dest
 

@@ -9,6 +9,7 @@ The config's ``warm_start`` section (:class:`~prox_env.agents.config.AgentConfig
       learning_rate: 1.0e-3
       value: true           # PPO: also fit the value function to the demos' returns
       log_std: -3.0         # then set the exploration log std (null: leave it)
+      capture_expert: residual   # guidance env: an agent labels the capture phase
 
 Before the first training step :func:`warm_start` (1) feeds every demonstration
 observation into the training env's observation normalisation (so the statistics start
@@ -20,7 +21,10 @@ true``, regresses the value head on the discounted return of the demonstrations 
 algorithm's γ (truncated at the episode's end: the observation holds the time left, so the
 end is part of the state); (4) with ``log_std``, sets the exploration noise (PPO's log std,
 SAC's log-std head) to that value, so that a cloned policy does not start exploring with
-the initial noise (SAC's log-std head gives σ ≈ 1). The demonstrations must have been
+the initial noise (SAC's log-std head gives σ ≈ 1). With ``capture_expert`` (the guidance
+env), the targets of the states in the capture phase are that agent's actions instead
+(:func:`capture_expert_labels`: a residual agent on the same residual law), so one network
+flies the approach as the demonstrations do and the capture as the residual agent does. The demonstrations must have been
 recorded on the training env's action space, observation layout and control period
 (checked); their rewards are replayed on the training env's reward weights
 (:func:`~prox_env.agents.demos.demo_transitions`), so the value targets are the training
@@ -35,7 +39,11 @@ import numpy as np
 
 #: The keys of ``warm_start`` and their defaults.
 WARM_START_DEFAULTS = {"datasets": None, "epochs": 20, "batch_size": 1024,
-                       "learning_rate": 1e-3, "value": True, "log_std": None}
+                       "learning_rate": 1e-3, "value": True, "log_std": None,
+                       "capture_expert": None}
+#: The observation entry of the guidance env that says the capture phase has begun
+#: (:class:`~prox_env.envs.env_setup.GuidanceOptions`; 1 from capture on).
+PHASE_ENTRY = "phase clip=2"
 #: Range of ``warm_start.log_std``, the exploration log standard deviation set after cloning.
 LOG_STD_RANGE = (-20.0, 2.0)
 
@@ -66,6 +74,10 @@ def check_warm_start(spec: dict) -> None:
                            or not LOG_STD_RANGE[0] <= ls <= LOG_STD_RANGE[1]):
         raise AgentConfigError(f"warm_start.log_std must be null or a number in "
                                f"[{LOG_STD_RANGE[0]:g}, {LOG_STD_RANGE[1]:g}], got {ls!r}")
+    ce = spec.get("capture_expert")
+    if ce is not None and (not isinstance(ce, str) or not ce.strip()):
+        raise AgentConfigError(f"warm_start.capture_expert must be null or a policy spec (a "
+                               f"shipped agent's name or ALGO:PATH), got {ce!r}")
     if spec.get("value", True) not in (True, False):
         raise AgentConfigError(f"warm_start.value must be true or false, got {spec['value']!r}")
 
@@ -85,6 +97,54 @@ def demo_arrays(datasets, gamma: float, setup=None, observation_shape=None):
         ret[t] = acc
     meta = [dict(load_demos(Path(p)).storage.metadata) for p in datasets]
     return tr.observations, tr.expert_actions, ret, tr.episodes, meta
+
+
+def capture_expert_labels(spec: str, train_env, obs: np.ndarray):
+    """(targets, mask): the actions of the agent ``spec`` (a shipped agent's name or
+    ALGO:PATH) on the observations ``obs`` of the guidance training env that lie in the
+    capture phase (``mask``: their rows), for ``warm_start.capture_expert``.
+
+    After capture the guidance env flies the residual law of ``ProxOpsResidual-v1`` (base
+    law + ``action_scale`` × the filtered action), so an agent trained on that env can label
+    those states: it must have been trained on the same action path (every interface
+    option but ``guidance`` equal: :func:`~prox_env.agents.demos.interface_of`) and on an
+    observation layout that is the first entries of the training env's (the residual
+    env's 25 of the guidance env's 31); it sees those entries. Anything else is refused
+    with one line."""
+    import gymnasium as gym
+
+    from .demos import interface_of, training_env_setup
+    from .envs import observation_layout_of
+    from .policies import Policy
+    expert = Policy.parse(spec)
+    if not expert.is_agent:
+        raise ValueError(f"capture_expert {spec}: not a trained agent (a controller's action "
+                         f"is not a residual)")
+    layout = observation_layout_of(train_env)
+    if PHASE_ENTRY not in layout:
+        raise ValueError(f"capture_expert {spec}: the training env has no capture phase in "
+                         f"its observation (a guidance env's '{PHASE_ENTRY}')")
+    env = gym.make(expert.env_id, **(expert.interface or {}))
+    try:
+        own = observation_layout_of(env)
+        if layout[:len(own)] != own:
+            raise ValueError(f"capture_expert {spec}: its observation layout ({len(own)} "
+                             f"entries) is not the first entries of the training env's")
+        mine, theirs = interface_of(training_env_setup(train_env)), interface_of(env.unwrapped.setup)
+        diff = [k for k in mine if k != "guidance" and mine[k] != theirs.get(k)]
+        if diff:
+            raise ValueError(f"capture_expert {spec}: trained on another action path: "
+                             + ", ".join(f"{k} {theirs.get(k)!r} (training env: {mine[k]!r})"
+                                         for k in diff))
+        mask = obs[:, layout.index(PHASE_ENTRY)] > 0.5
+        policy = expert.single(env)
+        targets = np.empty((int(mask.sum()), 6), dtype=np.float32)
+        rows = obs[mask][:, :len(own)]
+        for i in range(0, len(rows), 4096):
+            targets[i:i + 4096] = policy.predict(rows[i:i + 4096], deterministic=True)[0]
+    finally:
+        env.close()
+    return targets, mask
 
 
 def _set_log_std(policy, value: float) -> None:
@@ -124,6 +184,15 @@ def warm_start(model, train_env, spec: dict, *, seed: int = 0, log=print) -> dic
                                                  observation_shape=model.observation_space.shape)
     except ValueError as exc:
         raise ValueError(f"warm_start: {exc}") from None
+    relabelled = 0
+    if spec["capture_expert"]:
+        try:
+            targets, mask = capture_expert_labels(spec["capture_expert"], train_env, obs)
+        except ValueError as exc:
+            raise ValueError(f"warm_start: {exc}") from None
+        act = np.array(act, dtype=np.float32)
+        act[mask] = targets
+        relabelled = int(mask.sum())
     x = torch.as_tensor(_normalized(train_env, obs))
     y = torch.as_tensor(np.clip(act, -1.0, 1.0))
     g = torch.as_tensor(ret, dtype=torch.float32)
@@ -170,7 +239,11 @@ def warm_start(model, train_env, spec: dict, *, seed: int = 0, log=print) -> dic
         _set_log_std(policy, float(spec["log_std"]))
     summary = {"samples": n, "episodes": episodes, "before": before, "after": after,
                "datasets": list(spec["datasets"]), "log_std": spec["log_std"]}
-    log(f"warm start: {episodes} demonstration episodes ({n:,} steps); action MSE "
+    if spec["capture_expert"]:
+        summary.update(capture_expert=spec["capture_expert"], capture_relabelled=relabelled)
+    log(f"warm start: {episodes} demonstration episodes ({n:,} steps"
+        + (f", {relabelled:,} after capture labelled by {spec['capture_expert']}"
+           if spec["capture_expert"] else "") + "); action MSE "
         f"{before['action_mse']:.4g} -> {after['action_mse']:.4g}"
         + (f", value RMSE {before['value_rmse']:.4g} -> {after['value_rmse']:.4g}"
            if fit_value else ""))

@@ -1,0 +1,62 @@
+"""The guidance agent's behaviour cloning (agents/warmstart.py): the capture-phase states
+labelled by a residual agent (``warm_start.capture_expert``), and what it refuses."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import prox_env  # noqa: F401
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("torch")
+
+from prox_env.agents.warmstart import PHASE_ENTRY, capture_expert_labels  # noqa: E402
+
+SEED = 2_000_030  # analysis seeds
+
+
+def _guidance_observations(steps: int = 40):
+    """The first ``steps`` observations of a guidance episode flown with zero action and
+    forced into capture at t = steps/2 (a capture lead of t_f - steps/2), so that half are
+    in each phase (AVFTC flies from there; its gains are set for t_f = 600 s)."""
+    env = gym.make("prox_env/ProxOpsGuidance-v1", guidance={"capture_lead_s": 600.0 - steps / 2})
+    obs, _ = env.reset(seed=SEED)
+    rows = [obs]
+    for _ in range(steps - 1):
+        obs, *_ = env.step(np.zeros(6, dtype=np.float32))
+        rows.append(obs)
+    return env, np.asarray(rows, dtype=np.float32)
+
+
+def test_capture_states_are_labelled_by_the_residual_agent_on_its_own_entries():
+    """Only the rows in the capture phase are labelled; each label is the shipped residual
+    agent's action on the first 25 entries (its own env's observation), computed there
+    independently of the relabelling."""
+    from prox_env.agents.envs import observation_layout_of
+    from prox_env.agents.policies import make_policy
+    env, obs = _guidance_observations()
+    phase = observation_layout_of(env).index(PHASE_ENTRY)
+    targets, mask = capture_expert_labels("residual", env, obs)
+    np.testing.assert_array_equal(mask, obs[:, phase] > 0.5)
+    assert 0 < mask.sum() < len(obs)
+    residual = make_policy("residual", gym.make("prox_env/ProxOpsResidual-v1"))
+    for row, target in zip(obs[mask], targets):
+        np.testing.assert_allclose(target, residual.predict(row[:25], deterministic=True)[0],
+                                   rtol=0, atol=1e-6)
+
+
+def test_an_agent_on_another_action_path_is_refused():
+    """The pure-RL ppo (ProxOps-v1: 19 entries, which are the guidance env's first 19) flies
+    a full-authority action without a base law: not the capture phase's residual law."""
+    env, obs = _guidance_observations(10)
+    with pytest.raises(ValueError, match="another action path"):
+        capture_expert_labels("ppo", env, obs)
+    with pytest.raises(ValueError, match="not a trained agent"):
+        capture_expert_labels("avftc", env, obs)
+
+
+def test_an_env_without_a_capture_phase_is_refused():
+    env = gym.make("prox_env/ProxOpsResidual-v1")
+    obs = np.zeros((2, 25), dtype=np.float32)
+    with pytest.raises(ValueError, match="no capture phase"):
+        capture_expert_labels("residual", env, obs)
