@@ -447,8 +447,10 @@ class Policy:
             from prox_env.envs.policy_adapter import ControllerPolicy
             controller = self.entry.build(env.unwrapped.scenario, seed)
             return ControllerPolicy(controller, env)
+        from .phased import phased_or_plain
         model, stats = load_model(self.algo, self.path, env=env)
-        return SB3Policy(model, stats, name=self.spec)
+        return phased_or_plain(SB3Policy(model, stats, name=self.spec), self.path, env,
+                               self.spec)
 
     def batched(self, venv, seeds=None) -> "BatchedPolicy":
         """A :class:`BatchedPolicy` giving the actions of every row of ``venv`` (a native
@@ -459,8 +461,10 @@ class Policy:
         if seeds is not None and len(seeds) != n:
             raise ValueError(f"seeds: one per row of the vector env ({n}), got {len(seeds)}")
         if self.is_agent:
+            from .phased import phased_or_plain
             model, stats = load_model(self.algo, self.path, env=venv)
-            return AgentBatch(SB3Policy(model, stats, name=self.spec), n)
+            return AgentBatch(phased_or_plain(SB3Policy(model, stats, name=self.spec),
+                                              self.path, venv, self.spec), n)
         from .envs import _prox_env_of
         base = _prox_env_of(venv)
         compiled = self.compiled

@@ -1,6 +1,6 @@
 """Copy a training run's deliverables into ``agents/models/<algo>/`` (what ships).
 
-    python -m agents.ship runs/ppo agents/models/ppo [--final]
+    python -m agents.ship runs/ppo agents/models/ppo [--final] [--capture AGENT_FOLDER]
 
 By default the shipped model is the evaluation callback's best on
 ProxOpsPaper-v0 (``best/best_model.zip`` with its statistics); ``--final`` ships the last
@@ -92,8 +92,33 @@ def time_to_beat(run_dir, reference: str = "avftc") -> dict:
     return out
 
 
-def ship(run_dir, dest, final: bool = False) -> Path:
-    """Copy the deliverables of ``run_dir`` into ``dest`` (module docstring); returns ``dest``."""
+#: What of a capture agent's folder ships in a guidance agent's ``capture/``
+#: (:mod:`.phased`): its policy files, statistics and records.
+CAPTURE_KEEP = ("policy.json", "policy.safetensors", "vecnormalize.json", "env_spec.json",
+                "training.json", "config.yaml")
+
+
+def ship_capture(agent_folder, dest) -> Path:
+    """Copy the shipped agent ``agent_folder`` (e.g. ``agents/models/residual``) into
+    ``dest/capture/``: the network that flies a guidance agent's capture phase
+    (:mod:`.phased`), checked against the guidance agent's env when it loads."""
+    from .phased import CAPTURE_FOLDER
+    src, out = Path(agent_folder), Path(dest) / CAPTURE_FOLDER
+    missing = [n for n in ("policy.json", "policy.safetensors", "env_spec.json")
+               if not (src / n).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{src} is not a shipped agent's folder (no {', '.join(missing)})")
+    out.mkdir(parents=True, exist_ok=True)
+    for name in CAPTURE_KEEP:
+        if (src / name).is_file():
+            files.copy_file(src / name, out / name)
+    return out
+
+
+def ship(run_dir, dest, final: bool = False, capture=None) -> Path:
+    """Copy the deliverables of ``run_dir`` into ``dest`` (module docstring); with
+    ``capture`` (a shipped agent's folder) also that agent as the capture network
+    (:func:`ship_capture`); returns ``dest``."""
     run, dest = Path(run_dir), Path(dest)
     src = run if final else run / "best"
     model = src / ("model.zip" if final else "best_model.zip")
@@ -116,6 +141,9 @@ def ship(run_dir, dest, final: bool = False) -> Path:
     # a run folder of behaviour cloning alone (prox_env.agents.warmstart) has no
     # evaluation history: nothing says when it beat AVFTC's selection return
     info["time_to_beat_avftc"] = time_to_beat(run) if history.is_file() else None
+    if capture is not None:
+        ship_capture(capture, dest)
+        info["capture_agent"] = str(capture)
     files.write_json(dest / "training.json", info)
     return dest
 
@@ -152,8 +180,11 @@ def main(argv=None) -> int:
     parser.add_argument("run_dir")
     parser.add_argument("dest")
     parser.add_argument("--final", action="store_true", help="ship the last model, not the best")
+    parser.add_argument("--capture", metavar="AGENT_FOLDER", default=None,
+                        help="a shipped agent's folder that flies the capture phase of a "
+                             "guidance agent (copied into DEST/capture/)")
     args = parser.parse_args(argv)
-    print(f"shipped to {ship(args.run_dir, args.dest, final=args.final)}")
+    print(f"shipped to {ship(args.run_dir, args.dest, final=args.final, capture=args.capture)}")
     return 0
 
 

@@ -41,9 +41,7 @@ import numpy as np
 WARM_START_DEFAULTS = {"datasets": None, "epochs": 20, "batch_size": 1024,
                        "learning_rate": 1e-3, "value": True, "log_std": None,
                        "capture_expert": None}
-#: The observation entry of the guidance env that says the capture phase has begun
-#: (:class:`~prox_env.envs.env_setup.GuidanceOptions`; 1 from capture on).
-PHASE_ENTRY = "phase clip=2"
+
 #: Range of ``warm_start.log_std``, the exploration log standard deviation set after cloning.
 LOG_STD_RANGE = (-20.0, 2.0)
 
@@ -115,31 +113,22 @@ def capture_expert_labels(spec: str, train_env, obs: np.ndarray):
 
     from .demos import interface_of, training_env_setup
     from .envs import observation_layout_of
+    from .phased import check_capture_agent
     from .policies import Policy
     expert = Policy.parse(spec)
     if not expert.is_agent:
         raise ValueError(f"capture_expert {spec}: not a trained agent (a controller's action "
                          f"is not a residual)")
     layout = observation_layout_of(train_env)
-    if PHASE_ENTRY not in layout:
-        raise ValueError(f"capture_expert {spec}: the training env has no capture phase in "
-                         f"its observation (a guidance env's '{PHASE_ENTRY}')")
     env = gym.make(expert.env_id, **(expert.interface or {}))
     try:
-        own = observation_layout_of(env)
-        if layout[:len(own)] != own:
-            raise ValueError(f"capture_expert {spec}: its observation layout ({len(own)} "
-                             f"entries) is not the first entries of the training env's")
-        mine, theirs = interface_of(training_env_setup(train_env)), interface_of(env.unwrapped.setup)
-        diff = [k for k in mine if k != "guidance" and mine[k] != theirs.get(k)]
-        if diff:
-            raise ValueError(f"capture_expert {spec}: trained on another action path: "
-                             + ", ".join(f"{k} {theirs.get(k)!r} (training env: {mine[k]!r})"
-                                         for k in diff))
-        mask = obs[:, layout.index(PHASE_ENTRY)] > 0.5
+        entries, phase = check_capture_agent(spec, observation_layout_of(env),
+                                             interface_of(env.unwrapped.setup), layout,
+                                             interface_of(training_env_setup(train_env)))
+        mask = obs[:, phase] > 0.5
         policy = expert.single(env)
         targets = np.empty((int(mask.sum()), 6), dtype=np.float32)
-        rows = obs[mask][:, :len(own)]
+        rows = obs[mask][:, :entries]
         for i in range(0, len(rows), 4096):
             targets[i:i + 4096] = policy.predict(rows[i:i + 4096], deterministic=True)[0]
     finally:

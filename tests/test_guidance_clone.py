@@ -10,7 +10,8 @@ import prox_env  # noqa: F401
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("torch")
 
-from prox_env.agents.warmstart import PHASE_ENTRY, capture_expert_labels  # noqa: E402
+from prox_env.agents.phased import PHASE_ENTRY  # noqa: E402
+from prox_env.agents.warmstart import capture_expert_labels  # noqa: E402
 
 SEED = 2_000_030  # analysis seeds
 
@@ -60,3 +61,68 @@ def test_an_env_without_a_capture_phase_is_refused():
     obs = np.zeros((2, 25), dtype=np.float32)
     with pytest.raises(ValueError, match="no capture phase"):
         capture_expert_labels("residual", env, obs)
+
+
+# ---------------------------------------------------------------------------------------
+# The shipped guidance agent: approach network + capture network (agents/phased.py)
+# ---------------------------------------------------------------------------------------
+
+
+class _Const:
+    """A stand-in network: the same action for every row, recording what it was shown."""
+
+    def __init__(self, value: float):
+        self.value, self.seen = value, []
+
+    def predict(self, obs, deterministic=True):
+        self.seen.append(np.array(obs))
+        return np.full((len(obs), 6), self.value, dtype=np.float32), None
+
+
+def test_phased_policy_gives_each_row_its_phases_network():
+    from prox_env.agents.phased import PhasedPolicy
+    approach, capture = _Const(0.5), _Const(-0.25)
+    policy = PhasedPolicy(approach, capture, capture_entries=3, phase_index=4)
+    obs = np.zeros((4, 6), dtype=np.float32)
+    obs[[1, 3], 4] = 1.0
+    action, _ = policy.predict(obs)
+    np.testing.assert_array_equal(action[:, 0], [0.5, -0.25, 0.5, -0.25])
+    assert capture.seen[0].shape == (2, 3)  # only its rows, only its entries
+    single, _ = policy.predict(obs[1])
+    np.testing.assert_array_equal(single, np.full(6, -0.25))
+
+
+def test_the_shipped_guidance_agent_flies_the_capture_as_the_residual_agent():
+    """``--policy guidance`` loads both networks; in the capture phase its action is the
+    shipped residual agent's on the first 25 entries, before it the approach network's."""
+    from prox_env.agents.phased import PhasedPolicy
+    from prox_env.agents.policies import SHIPPED_MODELS, Policy, make_policy
+    if not (SHIPPED_MODELS / "guidance" / "capture").is_dir():
+        pytest.skip("no shipped guidance agent")
+    env, obs = _guidance_observations()
+    policy = Policy.parse("guidance")
+    flown = policy.single(policy.make_env("prox_env/ProxOpsGuidance-v1"))
+    assert isinstance(flown, PhasedPolicy)
+    residual = make_policy("residual", gym.make("prox_env/ProxOpsResidual-v1"))
+    phase = obs[:, 25] > 0.5
+    actions = flown.predict(obs)[0]
+    np.testing.assert_allclose(actions[phase], residual.predict(obs[phase][:, :25])[0],
+                               rtol=0, atol=1e-6)
+    np.testing.assert_allclose(actions[~phase], flown.approach.predict(obs[~phase])[0],
+                               rtol=0, atol=1e-6)
+
+
+def test_a_capture_agent_of_another_action_path_is_refused_when_loading(tmp_path):
+    """A guidance folder whose capture/ holds the pure-RL ppo is refused in one line."""
+    import shutil
+
+    from prox_env.agents.policies import SHIPPED_MODELS, Policy
+    from prox_env.agents.ship import ship_capture
+    if not (SHIPPED_MODELS / "guidance").is_dir():
+        pytest.skip("no shipped guidance agent")
+    folder = tmp_path / "guidance"
+    shutil.copytree(SHIPPED_MODELS / "guidance", folder, ignore=shutil.ignore_patterns("capture"))
+    ship_capture(SHIPPED_MODELS / "ppo", folder)
+    policy = Policy.parse(f"rlpd:{folder}")
+    with pytest.raises(ValueError, match="another action path"):
+        policy.single(policy.make_env("prox_env/ProxOpsGuidance-v1"))

@@ -68,6 +68,9 @@ prox_env:
     - demos/prox_env/ProxOpsGuidance-v1/dag5_c0-v0
     - demos/prox_env/ProxOpsGuidance-v1/dag5_c1-v0
     - demos/prox_env/ProxOpsGuidance-v1/dag5_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag6_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag6_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag6_c2-v0
     epochs: 40
     batch_size: 1024
     learning_rate: 0.001
