@@ -70,6 +70,12 @@ prox_env:
     - demos/prox_env/ProxOpsGuidance-v1/dag6_c0-v0
     - demos/prox_env/ProxOpsGuidance-v1/dag6_c1-v0
     - demos/prox_env/ProxOpsGuidance-v1/dag6_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag7_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag7_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag7_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag8_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag8_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/dag8_c2-v0
     epochs: 40
     batch_size: 1024
     learning_rate: 0.001
