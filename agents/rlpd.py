@@ -24,8 +24,12 @@ Offline Data") on Stable-Baselines3's SAC, plus the warm start of
   first step (SB3 takes uniformly random actions until ``learning_starts``).
 
 The demonstrations are loaded when training starts (not when a model is loaded for
-evaluation) and travel with the replay buffer (``save_replay_buffer``), so a resumed run
-keeps them; resumed without its buffer, it loads them again from ``demo_datasets``.
+evaluation). They are not in the saved replay buffer: ``replay_buffer.npz``
+(``save_replay_buffer``) holds the online transitions only, and a resumed run reads the
+demonstrations again from ``demo_datasets`` when its training starts
+(:meth:`RLPD.load_demonstrations`), so those dataset folders must still be there. A model
+zip read as plain data gets its :class:`DemoMixReplayBuffer` back from its
+``replay_buffer_kwargs`` (``_setup_model``).
 The saved model is an SB3 SAC zip whose policy class is :class:`RLPDPolicy`
 (``--policy rlpd:PATH`` loads it).
 """

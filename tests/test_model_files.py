@@ -24,7 +24,7 @@ from prox_env.agents import serialization as ser  # noqa: E402
 from prox_env.agents.policies import SHIPPED_MODELS, SB3Policy, load_model  # noqa: E402
 from prox_env.cli import main  # noqa: E402
 
-SHIPPED = ("ppo", "residual", "sac", "ppo_v0")
+SHIPPED = ("ppo", "residual", "sac", "ppo_v0", "guidance")
 
 
 class _Payload:

@@ -66,4 +66,4 @@ prox_env:
   checkpoint_freq: 10000
   torch_threads: 1
   seed: 7000000                      # training episodes: generators seeded 7,000,000+
-  save_replay_buffer: true           # a resumed run continues with its buffer (and demos)
+  save_replay_buffer: true           # a resumed run continues with its buffer (the demos: re-read from demo_datasets)
