@@ -99,6 +99,32 @@ def bench_env(env_id: str = "prox_env/ProxOps-v0", *, steps: int = 20_000,
             "env_vs_pendulum": single / pendulum}
 
 
+#: (bench key suffix, scenario overrides) of the env options whose per-step cost is benched
+#: against the default in the same run (issue 18: navigation errors, on-off thrusters).
+ENV_OPTION_VARIANTS = (("navigation", {"navigation.scale": 1.0}),
+                       ("on_off", {"actuators.mode": "on_off"}))
+
+
+def bench_env_options(env_id: str = "prox_env/ProxOps-v0", *, steps: int = 20_000) -> dict:
+    """Single-env steps/s with each of :data:`ENV_OPTION_VARIANTS` on, and the default
+    env's in the same run (the same pre-drawn actions), and the ratio of each to it."""
+    import gymnasium as gym
+
+    import prox_env  # noqa: F401  (registers the ids)
+
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, 6)).astype(np.float32)
+    rates = {}
+    for name, overrides in (("default", {}), *ENV_OPTION_VARIANTS):
+        env = gym.make(env_id, scenario_overrides=overrides)
+        rates[name] = steps / _env_loop_time(env, actions)
+        env.close()
+    out = {"env_options_default_steps_per_s": rates["default"]}
+    for name, _ in ENV_OPTION_VARIANTS:
+        out[f"env_{name}_steps_per_s"] = rates[name]
+        out[f"env_{name}_vs_default"] = rates[name] / rates["default"]
+    return out
+
+
 def bench_episodes(name: str, *, single: int = 20, batched: int = 1000) -> dict:
     """Randomised 600 s episodes per second at a 1 s control period with controller
     ``name``: the single-process path (the Python controller through ``env.step``, as
@@ -171,6 +197,12 @@ BENCH_UNITS = {
     "pendulum_steps_per_s": "steps/s, Gymnasium Pendulum-v1, same loop (for scale)",
     "vec_env_speedup": "ratio vector env / single env",
     "env_vs_pendulum": "ratio single env / Pendulum-v1",
+    "env_options_default_steps_per_s": "steps/s, single env, the default (baseline of the "
+                                       "two below, same run)",
+    "env_navigation_steps_per_s": "steps/s, single env, navigation errors on (scale 1)",
+    "env_navigation_vs_default": "ratio navigation / default (1 = no cost)",
+    "env_on_off_steps_per_s": "steps/s, single env, on-off thrusters (actuators.mode on_off)",
+    "env_on_off_vs_default": "ratio on_off / default (1 = no cost)",
     "avftc_episodes_per_s": "randomised 600 s AVFTC episodes/s, single process (evaluate)",
     "avftc_vec_episodes_per_s": "the same, compiled batched in the vector env (campaign)",
     "avftc_vec_speedup": "ratio batched / single process",
@@ -200,6 +232,7 @@ def run_benchmarks(scenario_name: str = "paper_tf600", quick: bool = False) -> d
                                        key=f"{name}_paper_run_s"))
     figures.update(bench_env(steps=1000, num_envs=16, vec_steps=20, pendulum_steps=1000)
                    if quick else bench_env())
+    figures.update(bench_env_options(steps=1000) if quick else bench_env_options())
     for name in ("avftc", "tsmc"):
         figures.update(bench_episodes(name, single=2, batched=20) if quick
                        else bench_episodes(name))

@@ -147,3 +147,28 @@ def test_continuous_named_is_the_default_bit_for_bit():
 def test_bad_settings_name_the_field(field, value, match):
     with pytest.raises(ConfigError, match=match):
         apply_overrides(load_scenario("paper_tf600"), {f"actuators.{field}": value})
+
+
+def test_thruster_actions_map_onto_the_env_action():
+    from prox_env.envs.thruster_actions import ThrusterActions
+    base = gym.make("prox_env/ProxOps-v0", scenario_overrides=ON_OFF)
+    env = ThrusterActions(base)
+    assert isinstance(env.action_space, gym.spaces.Dict)
+    a = env.action({"torque": np.array([0.5, -1.0, 0.0]), "thrusters": np.array([0, 1, 2])})
+    np.testing.assert_array_equal(a, [0.5, -1.0, 0.0, -1.0, 0.0, 1.0])
+    env.reset(seed=2_000_044)
+    _, _, _, _, info = env.step({"torque": np.zeros(3), "thrusters": np.array([2, 1, 0])})
+    lim = base.unwrapped.limits
+    np.testing.assert_allclose(info["u_applied"][3:], [lim[3], 0.0, -lim[5]])  # a full period
+    flat = ThrusterActions(base, torque_levels=5)
+    assert list(flat.action_space.nvec) == [5, 5, 5, 3, 3, 3]
+    np.testing.assert_array_equal(flat.action(np.array([0, 2, 4, 1, 1, 2])),
+                                  [-1.0, 0.0, 1.0, 0.0, 0.0, 1.0])
+    for bad in (np.array([0, 2, 5, 1, 1, 1]), np.array([0, 2, 1, 1, 1, 1.5]),
+                np.zeros(5)):
+        with pytest.raises(ValueError, match="must"):
+            flat.action(bad)
+    with pytest.raises(ValueError, match="torque_levels must be an odd integer >= 3"):
+        ThrusterActions(base, torque_levels=4)
+    from stable_baselines3.common.env_checker import check_env
+    check_env(flat, warn=True)  # SB3 takes the MultiDiscrete form (PPO, A2C)
