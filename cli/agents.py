@@ -126,16 +126,16 @@ def cmd_compare(args) -> int:
 def cmd_robustness(args) -> int:
     """``prox-env robustness``: every policy on held-out variants of the randomised task."""
     from prox_env.agents.evaluate import robustness, robustness_table, write_results
-    from prox_env.baselines.report import prepare_output_dir
-    out = prepare_output_dir(args.out or DEFAULT_ROBUSTNESS_OUT, force=args.force,
-                             default=args.out is None)
-    from prox_env.agents.evaluate import ROBUSTNESS_VARIANTS
+    from prox_env.agents.evaluate import ROBUSTNESS_VARIANTS  # checked before any output
     unknown = [v for v in args.variant or () if v not in ROBUSTNESS_VARIANTS]
     if unknown:
         raise ValueError(f"--variant {unknown[0]!r} is not a robustness variant; allowed: "
                          + ", ".join(repr(v) for v in ROBUSTNESS_VARIANTS))
     variants = ({name: ROBUSTNESS_VARIANTS[name] for name in args.variant} if args.variant
                 else None)
+    from prox_env.baselines.report import prepare_output_dir
+    out = prepare_output_dir(args.out or DEFAULT_ROBUSTNESS_OUT, force=args.force,
+                             default=args.out is None)
     results = robustness(tuple(args.policy) if args.policy else None, episodes=args.episodes,
                          seed=args.seed, variants=variants,
                          yardstick=yardstick_choice(args, "robustness"))

@@ -172,3 +172,17 @@ def test_thruster_actions_map_onto_the_env_action():
         ThrusterActions(base, torque_levels=4)
     from stable_baselines3.common.env_checker import check_env
     check_env(flat, warn=True)  # SB3 takes the MultiDiscrete form (PPO, A2C)
+
+
+def test_robustness_has_the_variants_and_refuses_an_unknown_one(tmp_path, capsys):
+    from prox_env.agents.evaluate import ROBUSTNESS_VARIANTS
+    from prox_env.cli import main
+    assert ROBUSTNESS_VARIANTS["navigation x1"] == {"scenario_overrides": {"navigation.scale": 1.0}}
+    assert ROBUSTNESS_VARIANTS["navigation x3"] == {"scenario_overrides": {"navigation.scale": 3.0}}
+    assert ROBUSTNESS_VARIANTS["on-off thrusters"] == {
+        "scenario_overrides": {"actuators.mode": "on_off"}}
+    out = tmp_path / "rob"
+    assert main(["robustness", "--variant", "navigation", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'navigation' is not a robustness variant" in err[0]
+    assert not out.exists()  # nothing written on bad input
