@@ -1,4 +1,4 @@
-"""Relative-navigation errors (scenario section ``navigation``, docs/model.md §12): the
+"""Relative-navigation errors (scenario section ``navigation``, docs/model.md §13): the
 errors have the statistics their settings name (white + Gauss-Markov bias: mean, std,
 correlation time), the measured state is the truth perturbed by exactly those errors,
 every policy reads it alike (observation, kernel law, Python controller), the truth and

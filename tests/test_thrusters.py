@@ -1,4 +1,4 @@
-"""On-off thrusters (scenario ``actuators.mode: on_off``, docs/model.md §13): the
+"""On-off thrusters (scenario ``actuators.mode: on_off``, docs/model.md §14): the
 pulse widths realise the saturated force by PWM with the minimum impulse bit and the
 timing quantum, the pulse train is integrated exactly (against a fine integration of the
 same train), delta-v and the recorded force are what the thrusters delivered, the kernel

@@ -28,6 +28,7 @@ from ..physics.layout import STATE_SIZE
 from ..task.observation import OBS_SIZE, observation_table
 from ..physics.relative import relative_pose
 from ..task.navigation import navigation_key
+from ..task.safety import safety_filter_table
 from ..task.scoring import reward_weights_table
 
 
@@ -144,7 +145,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     both off by default, when every id is bit-identical to a scenario without them:
 
     * `navigation.scale` (default 0: off) multiplies the standard deviations of the
-      relative-navigation errors (docs/model.md §12): white noise plus a Gauss–Markov bias
+      relative-navigation errors (docs/model.md §13): white noise plus a Gauss–Markov bias
       (`navigation.correlation_time_s`, 100 s) on the relative attitude
       (`attitude_white_deg` 0.2, `attitude_bias_deg` 0.2), position (`position_white_m`
       0.02, `position_bias_m` 0.02), angular velocity (`angular_velocity_white_radps`
@@ -155,9 +156,24 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     * `actuators.mode` (default `continuous`): `on_off` delivers the force with per-axis
       on-off thrusters of thrust `force_max`, pulse-width modulated within each control
       period, with a minimum impulse bit (`actuators.min_impulse_bit_Ns`, 0.05 N s) and an
-      on-time resolution (`actuators.pulse_quantum_s`, 0.005 s) (docs/model.md §13);
+      on-time resolution (`actuators.pulse_quantum_s`, 0.005 s) (docs/model.md §14);
       `info["u_applied"]` is then the mean delivered force and `delta_v_mps` integrates
       the pulses.
+
+    ## Safety filter
+    `safety_filter=True` (or a dict of the settings below) flies any policy under the
+    run-time-assurance filter of docs/model.md §12, in the compiled step: the force the
+    actuators would apply, sat(φ_cmd), is replaced by the nearest force in the per-axis
+    box that keeps a braking-distance barrier of the keep-out sphere (certified under
+    the mass, inertia and disturbance bounds) and a speed limit ‖v‖ ≤ V(ρ) that shrinks
+    towards the leader (yielding first). Off by default: every registered id is
+    unchanged. Each step's `info` reports `safety_code` (its FILTER_* bits: 1 changed,
+    2 the speed limit yielded, 4 outside the certified set) and, like every reset, the
+    running `safety_interventions` (fraction of control steps where it changed the
+    force), `safety_delta_u` (mean ‖Δφ/φ_max‖ it added), `safety_relaxed` and
+    `safety_uncertified` (0 without the filter).
+
+<<SAFETY_TABLE>>
 
     ## Arguments
 <<ARGUMENTS_TABLE>>
@@ -375,7 +391,8 @@ def _indent(text: str, n: int = 4) -> str:
 ProxOpsEnv.__doc__ = (ProxOpsEnv.__doc__
                       .replace("<<OBSERVATION_TABLE>>", _indent(observation_table()))
                       .replace("<<ARGUMENTS_TABLE>>", _indent(options_table()))
-                      .replace("<<REWARD_TABLE>>", _indent(reward_weights_table())))
+                      .replace("<<REWARD_TABLE>>", _indent(reward_weights_table()))
+                      .replace("<<SAFETY_TABLE>>", _indent(safety_filter_table())))
 # The keyword arguments of the options schema, for help() and IDEs.
 ProxOpsEnv.__init__.__signature__ = inspect.Signature(
     [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]

@@ -1,5 +1,5 @@
 """Actuators: the saturation (Eq. 44), the only clamp in the physics, and the on-off
-thrusters of ``actuators.mode: on_off`` (docs/model.md §13): the saturated force realised
+thrusters of ``actuators.mode: on_off`` (docs/model.md §14): the saturated force realised
 by pulse-width modulation within each control period, integrated exactly over the pulse
 segments (:func:`pulsed_step`)."""
 
@@ -27,7 +27,7 @@ def saturate(u, limits):
     return out
 
 
-# --- on-off thrusters (scenario actuators.mode: on_off; docs/model.md §13) -------------
+# --- on-off thrusters (scenario actuators.mode: on_off; docs/model.md §14) -------------
 #: ``actuators.mode`` values: today's continuous actuators, or on-off thruster pairs.
 ACTUATOR_MODES = ("continuous", "on_off")
 ACTUATOR_CONTINUOUS, ACTUATOR_ON_OFF = 0, 1

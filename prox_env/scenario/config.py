@@ -318,7 +318,7 @@ class Actuators(Section):
     #: limits, held over the control period) or ``on_off``: per follower axis a pair of
     #: on-off thrusters of thrust ``force_max``, the saturated command realised by
     #: pulse-width modulation within each control period (on-time |φ_i| / φ_max x period
-    #: from the period's start, docs/model.md §13). The torque stays continuous
+    #: from the period's start, docs/model.md §14). The torque stays continuous
     #: (reaction wheels).
     mode: str = "continuous"
     #: ``on_off``: the minimum impulse bit (N s): a pulse whose impulse φ_max x on-time is
@@ -339,14 +339,14 @@ class Actuators(Section):
 
 
 #: Relative-navigation error channels, in the order of the measured relative state
-#: [Theta (3, rad); beta/X (3, m); omega (3, rad/s); nu (3, m/s)] (docs/model.md §12).
+#: [Theta (3, rad); beta/X (3, m); omega (3, rad/s); nu (3, m/s)] (docs/model.md §13).
 NAVIGATION_CHANNELS = ("attitude", "position", "angular_velocity", "velocity")
 
 
 @dataclass(frozen=True)
 class Navigation(Section):
     """Relative-navigation (measurement) errors on the follower's relative pose and twist
-    (docs/model.md §12): on every axis of each channel, white noise plus a bias that
+    (docs/model.md §13): on every axis of each channel, white noise plus a bias that
     drifts as a first-order Gauss-Markov process with time constant
     ``correlation_time_s`` (its stationary standard deviation is the ``*_bias`` value).
     Every policy reads the same measured state (RL observations, the kernel's base laws,
@@ -359,7 +359,7 @@ class Navigation(Section):
     non-cooperative target (Opromolla, Fasano, Rufino, Grassi, IEEE Trans. Aerosp.
     Electron. Syst. 53(1), 431-447, 2017; review: Prog. Aerosp. Sci. 93, 53-72, 2017):
     centimetres in position and a few tenths of a degree in attitude; the rates are what a
-    filter differentiating such poses at ~1 Hz gives (docs/model.md §12 says how they
+    filter differentiating such poses at ~1 Hz gives (docs/model.md §13 says how they
     were chosen). They do not grow with range, so the far part of an approach is
     measured better than a real sensor would; the terminal accuracy, which the scores
     judge, is decided at close range.

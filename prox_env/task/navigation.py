@@ -1,4 +1,4 @@
-"""Relative-navigation errors (docs/model.md §12): what every policy measures of the
+"""Relative-navigation errors (docs/model.md §13): what every policy measures of the
 follower's relative pose and twist.
 
 The measured state is the true two-body state with the follower's block perturbed by a
