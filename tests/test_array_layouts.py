@@ -158,8 +158,6 @@ def test_pack_refuses_bad_values_naming_the_field():
         lay.unpack(np.zeros(lay.size - 1))
 
 
-
-
 def test_declaring_a_layout():
     lay = Layout("demo", "D_")
     D_A = lay.add("a", 1, "a scalar")

@@ -186,3 +186,42 @@ def test_robustness_has_the_variants_and_refuses_an_unknown_one(tmp_path, capsys
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'navigation' is not a robustness variant" in err[0]
     assert not out.exists()  # nothing written on bad input
+
+
+def test_budgeted_stepping_flies_the_same_pulse_train():
+    """ProxOps-v2 (1 s steps, checks on the 0.1 s grid) under on-off thrusters against v0
+    (0.1 s steps): the same pulses (the same delivered force and delta-v, bit for bit),
+    observations to the float32 resolution of the compressed values and the final error
+    within the integration budget. The pulse edges fall inside the 1 s step, so each step
+    is split into constant-wrench pieces (kernel.hold_pulsed_segment)."""
+    envs = [gym.make(f"prox_env/ProxOps-{v}", scenario_overrides=ON_OFF) for v in ("v0", "v2")]
+    obs = [e.reset(seed=2_000_045)[0] for e in envs]
+    np.testing.assert_array_equal(obs[0], obs[1])
+    rng = np.random.default_rng(2_000_045)
+    for _ in range(150):
+        a = rng.uniform(-1, 1, 6)
+        (o0, r0, *_), (o1, r1, *_) = (e.step(a) for e in envs)
+        np.testing.assert_allclose(o0, o1, rtol=0, atol=1e-4)
+        assert r1 == pytest.approx(r0, rel=1e-6, abs=1e-9)
+    i0, i1 = (e.unwrapped.step_info() for e in envs)
+    np.testing.assert_array_equal(i0["u_applied"], i1["u_applied"])
+    assert i1["delta_v_mps"] == i0["delta_v_mps"]
+    assert abs(i1["pos_err_m"] - i0["pos_err_m"]) < 1e-3  # BUDGET_POSITION_M
+
+
+def test_budgeted_on_off_collision_is_cut_short_on_the_check_grid():
+    """A 20 m/s fly-through with pulses ending at 0.235, 0.37 and 0.7 s (inside the 1 s
+    budgeted step and inside the 0.1 s steps): inside the keep-out sphere between steps.
+    v2 finds it on the 0.1 s grid at v0's time, with v0's minimum separation and Δv."""
+    options = {"position": [10.5, 0.3, 0.0], "velocity": [-20.0, 0.0, 0.0]}
+    action = np.array([0.0, 0.0, 0.0, 0.37, -0.7, 0.235])
+    out = []
+    for v in ("v0", "v2"):
+        env = gym.make(f"prox_env/ProxOps-{v}", scenario_overrides=ON_OFF)
+        env.reset(seed=0, options=options)
+        _, _, terminated, _, info = env.step(action)
+        out.append((terminated, info["status"], info["t"], info["min_separation_m"],
+                    info["delta_v_mps"]))
+    assert out[0][:3] == out[1][:3] == (True, "collision", pytest.approx(0.5))
+    assert out[1][3] == pytest.approx(out[0][3], abs=1e-6)
+    assert out[1][4] == pytest.approx(out[0][4], rel=1e-12) and out[0][4] > 0

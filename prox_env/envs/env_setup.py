@@ -9,6 +9,13 @@
   runs it, and the kernel configuration vector of :mod:`prox_env.kernel`.
 * The spaces, the action check and the ``info`` records of a step or a reset.
 
+Randomised episodes and scenario overrides: an explicit ``scenario_overrides`` entry for
+a quantity that the randomisation draws in every episode (:data:`DRAWN_FIELDS`: the
+follower's inertia and mass factors, the disturbance phase, the initial attitude) WINS:
+it pins that quantity to the scenario's value for every episode (the draw still happens,
+so the other draws are unchanged); a scenario file's own value of it is the paper case
+only (the fixed-case ids fly it).
+
 Timing has one owner, the scenario (``integration.dt``, ``control_period``, ``tf``):
 the keywords ``control_period``, ``tf`` and ``dt`` are shorthands for the
 ``scenario_overrides`` entries ``integration.<name>`` (:data:`TIMING_KEYWORDS`), and
@@ -31,7 +38,8 @@ import numpy as np
 from gymnasium import spaces
 
 from ..physics.actuators import wrench_limits
-from ..scenario.config import Scenario, apply_overrides, load_scenario, parse_overrides
+from ..scenario.config import (STEPPINGS, Scenario, apply_overrides, load_scenario,
+                               parse_overrides)
 from ..task.episode import EpisodeConditions, RandomizationRanges
 from ..physics.actuators import ACTUATOR_MODES
 from ..task.navigation import navigation_settings
@@ -46,9 +54,17 @@ from ..task.scoring import RewardWeights, is_success
 from ..scenario.validation import (ConfigError, Section, boolean, build_section, choice, field_docs,
                                    real, type_name)
 
+#: Scenario fields that the randomisation replaces by a draw in every episode -> the
+#: episode condition each sets (:class:`~prox_env.task.episode.EpisodeConditions`): an
+#: explicit scenario override of one pins that condition to the scenario's value.
+DRAWN_FIELDS = {"follower.inertia_factor": "inertia_factor",
+                "follower.mass_factor": "mass_factor", "disturbance.phase": "disturbance_phase",
+                "initial_relative.attitude_angle_deg": "attitude_angle_deg",
+                "initial_relative.attitude_axis": "attitude_axis"}
+
 #: The timing keywords of the env and the scenario path each is a shorthand for.
 TIMING_KEYWORDS = {"control_period": "integration.control_period", "tf": "integration.tf",
-                   "dt": "integration.dt"}
+                   "dt": "integration.dt", "stepping": "integration.stepping"}
 
 
 @dataclass(frozen=True)
@@ -96,8 +112,10 @@ class EnvOptions(Section):
     control_period: float | None = None
     #: Final time t_f (s), a whole multiple of `control_period`: shorthand for `scenario_overrides["integration.tf"]`; None: the scenario's (600 s).
     tf: float | None = None
-    #: RK4 step (s): shorthand for `scenario_overrides["integration.dt"]`; None: the scenario's (0.1 s).
+    #: Time grid (s): the RK4 step with fixed stepping, the separation-check grid with budgeted: shorthand for `scenario_overrides["integration.dt"]`; None: the scenario's (0.1 s).
     dt: float | None = None
+    #: Truth-model stepping (`integration.stepping`): "fixed" (RKMK4 at dt) or "budgeted" (the step chosen for 1 mm / 1e-6 rad over t_f, docs/model.md §3); None: the scenario's ("fixed").
+    stepping: str | None = None
     #: Reward weights and normalisation (`scoring.RewardWeights` or a dict of its fields); None: the benchmark reward.
     reward_weights: RewardWeights | Mapping[str, float] | None = None
     #: Episode ranges (`episode.RandomizationRanges` or a dict of its fields); None: the scenario's fixed case.
@@ -116,6 +134,8 @@ class EnvOptions(Section):
     observation: str = "v0"
     #: With a base law: clip its command to the actuator limits before adding the action, so that the action corrects what the actuators would apply (a saturated channel can then be eased); False: add to the raw command.
     clip_base_law: bool = True
+    #: What a step's `info` holds: "full" (every key of the Info section at every step) or "lean" (`status` and `t` while the episode runs, the full info on the step that ends it and at reset; the single env's `step_info()` gives the full info of the last step at any time); the vector env's infos follow the same rule row by row.
+    info: str = "full"
     #: With a base law and the "v1" observation: the guidance action path (`GuidanceOptions` or a dict of its fields), the policy flying the approach's force until capture; the observation adds phase, time left, t_f and the leader's rate (18 entries beyond v0's 13 instead of 12). None: off.
     guidance: GuidanceOptions | Mapping[str, float] | None = None
     #: Run-time assurance (docs/model.md §12): `True` for the default filter, or `safety.SafetyFilter` / a dict of its fields (the manual's 'Safety filter' table); the applied force is then the nearest one in the box that keeps the keep-out barrier (certified) and the speed limit, and `info` reports `safety_interventions`, `safety_delta_u`, `safety_relaxed`, `safety_uncertified`. None or False (the default): off.
@@ -128,6 +148,8 @@ class EnvOptions(Section):
         for name in ("control_period", "tf", "dt"):
             if getattr(self, name) is not None:
                 self._norm(name, real, (">", 0.0))
+        if self.stepping is not None:
+            self._norm("stepping", choice, STEPPINGS)
         if self.reward_weights is None:
             object.__setattr__(self, "reward_weights", RewardWeights())
         elif not isinstance(self.reward_weights, RewardWeights):
@@ -147,6 +169,7 @@ class EnvOptions(Section):
                               f"{type_name(self.base_law)}")
         self._norm("observation", choice, OBSERVATIONS)
         self._norm("clip_base_law", boolean)
+        self._norm("info", choice, INFO_MODES)
         if self.guidance is not None:
             if not isinstance(self.guidance, GuidanceOptions):
                 object.__setattr__(self, "guidance", build_section(
@@ -187,6 +210,8 @@ class EnvOptions(Section):
 
 #: The observation layouts (``EnvOptions.observation``).
 OBSERVATIONS = ("v0", "v1")
+#: What a single env's step info holds (``EnvOptions.info``).
+INFO_MODES = ("full", "lean")
 #: The argument names of :class:`EnvOptions`, in order.
 OPTION_NAMES = tuple(f.name for f in dataclasses.fields(EnvOptions))
 #: The options that describe the episode distribution rather than the task: an env of
@@ -226,6 +251,16 @@ class EnvSetup:
     limits: np.ndarray  # (6,) [tau_max x3; phi_max x3]
     p_f: np.ndarray  # (3,)
     cfg: np.ndarray  # (CFG_SIZE,) the kernel configuration vector (kernel.CFG_LAYOUT)
+    #: Episode conditions pinned for every episode (explicit overrides of
+    #: :data:`DRAWN_FIELDS` under randomisation): condition name -> value.
+    pinned: dict = dataclasses.field(default_factory=dict)
+
+    def __setstate__(self, state: dict) -> None:
+        """A copy (pickle, deepcopy) keeps ``cfg`` read-only as :func:`make_setup` made it:
+        numba types a read-only array apart from a writeable one, so a writeable copy would
+        compile every kernel a second time (a minute) before its first step."""
+        self.__dict__.update(state)
+        self.cfg.setflags(write=False)
 
     @property
     def randomization(self) -> RandomizationRanges | None:
@@ -293,7 +328,8 @@ def make_setup(options: EnvOptions | None = None, **kwargs: Any) -> EnvSetup:
     g = opts.guidance
     sf = opts.safety_filter
     cfg = CFG_LAYOUT.pack(
-        dt=integ_s.dt, n_sub=integ_s.steps_per_control, period=integ_s.control_period,
+        dt=integ_s.step, n_sub=integ_s.integrator_steps_per_control,
+        n_check=integ_s.checks_per_step, max_rotation=integ_s.max_rotation, period=integ_s.control_period,
         tf=integ_s.tf, n_ctrl=integ_s.n_control_steps, keep_out=keep_out, max_range=rmax,
         limits=limits, p_f=p_f, action_scale=opts.action_scale,
         filter_alpha=(math.exp(-integ_s.control_period / opts.action_filter_s)
@@ -316,7 +352,22 @@ def make_setup(options: EnvOptions | None = None, **kwargs: Any) -> EnvSetup:
                 else filter_params(sf, scen, opts.randomization, keep_out)),
         **navigation_settings(scen))
     cfg.setflags(write=False)
-    return EnvSetup(options=opts, scenario=scen, limits=limits, p_f=p_f, cfg=cfg)
+    return EnvSetup(options=opts, scenario=scen, limits=limits, p_f=p_f, cfg=cfg,
+                    pinned=_pinned_conditions(opts, scen))
+
+
+def _pinned_conditions(opts: EnvOptions, scenario: Scenario) -> dict:
+    """The episode conditions an explicit scenario override pins (module docstring)."""
+    if opts.randomization is None or not opts.scenario_overrides:
+        return {}
+    from ..task.episode import paper_conditions
+    given = set()
+    for path, value in parse_overrides(opts.scenario_overrides).items():
+        given.add(path)
+        if isinstance(value, Mapping):  # a section override: its leaves
+            given |= {f"{path}.{key}" for key in value}
+    own = paper_conditions(scenario)
+    return {cond: getattr(own, cond) for path, cond in DRAWN_FIELDS.items() if path in given}
 
 
 def check_reset_position(setup: EnvSetup, conditions: EpisodeConditions) -> None:
@@ -342,6 +393,9 @@ def make_spaces(extra: int = 0) -> tuple[spaces.Box, spaces.Box]:
 
 
 _ACTION_DTYPES = frozenset({np.dtype(np.float32), np.dtype(np.float64)})
+#: The same two dtypes as objects: numpy's native float descriptors are singletons, so
+#: an identity test recognises them without hashing a dtype (the fast path of a step).
+_F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
 #: numpy dtype kinds an action may have: real floats and integers (never bool, complex,
 #: strings or objects, which numpy would otherwise coerce silently).
 _REAL_KINDS = frozenset("fiu")
@@ -352,7 +406,8 @@ def as_action(action, shape: tuple[int, ...]) -> np.ndarray:
     is, never cast to float32; integers become float64), or a ValueError naming the
     problem. Only real numbers are accepted: no strings, booleans, complex numbers, or
     masked arrays (whose mask would be ignored)."""
-    if type(action) is np.ndarray and action.dtype in _ACTION_DTYPES \
+    if type(action) is np.ndarray and (action.dtype is _F32 or action.dtype is _F64
+                                       or action.dtype in _ACTION_DTYPES) \
             and action.flags.c_contiguous:
         arr = action
     else:

@@ -50,12 +50,15 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .layout import (BODY_SIZE, FOLLOWER, LEADER, P_DIST_FORCE_SCALE, P_DIST_PHASE,
+from .layout import (BODY_SIZE, FOLLOWER, LEADER, P_DIST_FORCE_SCALE, P_DIST_PERIOD_FAST,
+                     P_DIST_PERIOD_SLOW, P_DIST_PHASE,
                      P_DIST_SCALE, P_DIST_TORQUE_SCALE, P_FOLLOWER_J, P_FOLLOWER_JINV, P_FOLLOWER_M, P_GG_ON, P_J2,
                      P_J2_ON, P_LEADER_J, P_LEADER_JINV, P_LEADER_M, P_MU, P_RE,
                      S_B, S_OMEGA, S_R, S_V, STATE_SIZE)
 
-# Eq. 68-69 disturbance: amplitudes and periods as read from the extraction [D2].
+# Eq. 68-69 disturbance: amplitudes and periods as read from the extraction [D2]. The
+# periods are scenario fields (``disturbance.period_fast_s`` / ``period_slow_s``, in the
+# parameter vector); these are their defaults.
 DISTURBANCE_TORQUE_SCALE = 1e-5  # N m
 DISTURBANCE_FORCE_SCALE = 1e-4  # N
 DISTURBANCE_PERIOD_FAST = 125.0  # s, argument pi t / 125
@@ -74,6 +77,21 @@ _THETA = 18  # offset of the two bodies' theta (3 each) in the last work row
 #: an episode never sub-steps.
 MAX_ROTATION_PER_STEP = 0.2
 SUBSTEP_REFERENCE_RATE = 2.0
+
+#: The accuracy-budgeted stepping (scenario ``integration.stepping: budgeted``): the
+#: error budget it is chosen for, over t_f against DOP853 at rtol 1e-12 (each body's
+#: position, m, and attitude, rad; tools/integrator_accuracy.py budget) ...
+BUDGET_POSITION_M = 1e-3
+BUDGET_ATTITUDE_RAD = 1e-6
+#: ... its longest step (s): the integrator takes the longest step of at most this that
+#: is a whole number of ``integration.dt`` and divides the control period (one step per
+#: 1 s period) ...
+BUDGETED_STEP_S = 1.0
+#: ... and its rotation cap (rad per sub-step, in place of MAX_ROTATION_PER_STEP): under
+#: full force the body-axes thrust turns with the body, and the translation's error
+#: grows like (rotation per step)^4 over the run (at 0.2 rad the full-authority spin-up
+#: ends 1.35 mm off; tools/integrator_accuracy.py).
+BUDGETED_MAX_ROTATION = 0.1
 
 #: below this ||theta||^2 the Rodrigues coefficients use their Taylor series
 EXP_SERIES_THETA_SQ = 1.0
@@ -124,15 +142,16 @@ def j2_acceleration(x, y, z, mu, j2, r_earth):
 
 
 @njit(cache=True)
-def disturbance(t):
-    """Unscaled follower disturbance ``(tau_d, phi_d)`` at time t (s), Eq. 68-69 [D2].
+def disturbance(t, period_fast=DISTURBANCE_PERIOD_FAST, period_slow=DISTURBANCE_PERIOD_SLOW):
+    """Unscaled follower disturbance ``(tau_d, phi_d)`` at time t (s), Eq. 68-69 [D2], with
+    the periods (s) of its two harmonics (sin(pi t / T1), sin(pi t / T2), ...).
 
     Returns ``(tx, ty, tz, fx, fy, fz)`` in N m and N.
     """
-    s1 = math.sin(math.pi * t / DISTURBANCE_PERIOD_FAST)
-    c1 = math.cos(math.pi * t / DISTURBANCE_PERIOD_FAST)
-    s2 = math.sin(math.pi * t / DISTURBANCE_PERIOD_SLOW)
-    c2 = math.cos(math.pi * t / DISTURBANCE_PERIOD_SLOW)
+    s1 = math.sin(math.pi * t / period_fast)
+    c1 = math.cos(math.pi * t / period_fast)
+    s2 = math.sin(math.pi * t / period_slow)
+    c2 = math.cos(math.pi * t / period_slow)
     kt = DISTURBANCE_TORQUE_SCALE
     kf = DISTURBANCE_FORCE_SCALE
     return (kt * (3.0 + s1 + 4.0 * s2), kt * (5.0 - s1 - 5.0 * s2), kt * (7.0 + c1 + 5.0 * c2),
@@ -230,7 +249,8 @@ def follower_wrench(t, u, p):
     k = p[P_DIST_SCALE]
     if k == 0.0:
         return u[0], u[1], u[2], u[3], u[4], u[5]
-    d0, d1, d2, d3, d4, d5 = disturbance(t + p[P_DIST_PHASE])
+    d0, d1, d2, d3, d4, d5 = disturbance(t + p[P_DIST_PHASE], p[P_DIST_PERIOD_FAST],
+                                         p[P_DIST_PERIOD_SLOW])
     kt = k * p[P_DIST_TORQUE_SCALE]  # exact k when the per-part scales are 1 (the default)
     kf = k * p[P_DIST_FORCE_SCALE]
     return (u[0] + kt * d0, u[1] + kt * d1, u[2] + kt * d2,
@@ -273,8 +293,8 @@ def follower_wrench_stages(t, h, u, p):
         w = (u[0], u[1], u[2], u[3], u[4], u[5])
         return w, w, w
     ts = t + p[P_DIST_PHASE]
-    f1 = math.pi / DISTURBANCE_PERIOD_FAST
-    f2 = math.pi / DISTURBANCE_PERIOD_SLOW
+    f1 = math.pi / p[P_DIST_PERIOD_FAST]
+    f2 = math.pi / p[P_DIST_PERIOD_SLOW]
     s1 = math.sin(f1 * ts)
     c1 = math.cos(f1 * ts)
     s2 = math.sin(f2 * ts)
@@ -450,35 +470,37 @@ def rkmk4_step(x, t, h, u, p, work):
 
 
 @njit(cache=True)
-def substeps(x, h):
+def substeps(x, h, max_rotation=MAX_ROTATION_PER_STEP):
     """Number of RKMK4 sub-steps :func:`truth_step` splits a step of h into, from the
     faster body's rate w = ||Omega|| at the start of the step: 1 while w |h| <=
-    ``MAX_ROTATION_PER_STEP`` (and w <= ``SUBSTEP_REFERENCE_RATE``), else enough that
-    each sub-step turns by at most MAX_ROTATION_PER_STEP (REFERENCE_RATE / w)^(1/4):
+    ``max_rotation`` (default ``MAX_ROTATION_PER_STEP``; and w <= ``SUBSTEP_REFERENCE_RATE``),
+    else enough that each sub-step turns by at most max_rotation (REFERENCE_RATE / w)^(1/4):
     RKMK4's attitude error over a run of fixed length grows like w^5 h^4, so this keeps
-    it at its level at (REFERENCE_RATE, MAX_ROTATION_PER_STEP) for any rate."""
+    it at its level at (REFERENCE_RATE, max_rotation) for any rate. The budgeted stepping
+    passes its own, smaller cap (:data:`BUDGETED_MAX_ROTATION`)."""
     w2 = 0.0
     for off in (LEADER, FOLLOWER):
         s = (x[off + S_OMEGA] * x[off + S_OMEGA] + x[off + S_OMEGA + 1] * x[off + S_OMEGA + 1]
              + x[off + S_OMEGA + 2] * x[off + S_OMEGA + 2])
         w2 = max(w2, s)
     turn2 = w2 * h * h
-    if turn2 <= MAX_ROTATION_PER_STEP * MAX_ROTATION_PER_STEP:
+    if turn2 <= max_rotation * max_rotation:
         return 1
     if not turn2 < 1e12:  # NaN or absurd rates: do not loop forever, let the state show it
         return 1
     w = math.sqrt(w2)
-    allowed = MAX_ROTATION_PER_STEP * min(1.0, (SUBSTEP_REFERENCE_RATE / w) ** 0.25)
+    allowed = max_rotation * min(1.0, (SUBSTEP_REFERENCE_RATE / w) ** 0.25)
     return int(math.ceil(w * abs(h) / allowed))
 
 
 @njit(cache=True)
-def truth_step(x, t, h, u, p, work):
+def truth_step(x, t, h, u, p, work, max_rotation=MAX_ROTATION_PER_STEP):
     """Advance ``x`` in place by h: one :func:`rkmk4_step`, or :func:`substeps` equal
-    sub-steps when a body turns by more than ``MAX_ROTATION_PER_STEP`` in h (the
-    attitude error of RKMK4 grows like ||Omega||^5 h^4; see the module docstring).
-    Costs nothing extra at the rates an episode reaches under the actuator limits."""
-    n = substeps(x, h)
+    sub-steps when a body turns by more than ``max_rotation`` (default
+    ``MAX_ROTATION_PER_STEP``) in h (the attitude error of RKMK4 grows like
+    ||Omega||^5 h^4; see the module docstring). Costs nothing extra at the rates an
+    episode reaches under the actuator limits."""
+    n = substeps(x, h, max_rotation)
     if n == 1:
         rkmk4_step(x, t, h, u, p, work)
         return
@@ -488,16 +510,16 @@ def truth_step(x, t, h, u, p, work):
 
 
 @njit(cache=True)
-def propagate(x, t0, h, n_steps, u, p):
-    """Advance ``x`` in place by ``n_steps`` steps of h (:func:`truth_step`) from time
-    t0 with ``u`` held.
+def propagate(x, t0, h, n_steps, u, p, max_rotation=MAX_ROTATION_PER_STEP):
+    """Advance ``x`` in place by ``n_steps`` steps of h (:func:`truth_step`, sub-stepped
+    above ``max_rotation`` per step) from time t0 with ``u`` held.
 
     Step k starts at ``t0 + k h`` (time is not accumulated, so no round-off drift).
     Returns the final time.
     """
     work = np.empty((WORK_ROWS, STATE_SIZE))
     for k in range(n_steps):
-        truth_step(x, t0 + k * h, h, u, p, work)
+        truth_step(x, t0 + k * h, h, u, p, work, max_rotation)
     return t0 + n_steps * h
 
 

@@ -333,6 +333,10 @@ P_DIST_TORQUE_SCALE = PARAM_LAYOUT.add("dist_torque_scale", 1, "extra multiplier
                                        "Eq. 68 torque only (on top of P_DIST_SCALE)")
 P_DIST_FORCE_SCALE = PARAM_LAYOUT.add("dist_force_scale", 1, "extra multiplier of the Eq. 69 "
                                       "force only (on top of P_DIST_SCALE)")
+P_DIST_PERIOD_FAST = PARAM_LAYOUT.add("dist_period_fast", 1, "period T1 (s) of the Eq. 68-69 "
+                                      "terms sin(pi t / T1), cos(pi t / T1)")
+P_DIST_PERIOD_SLOW = PARAM_LAYOUT.add("dist_period_slow", 1, "period T2 (s) of the terms "
+                                      "sin(pi t / T2), cos(pi t / T2)")
 P_NAV_KEY = PARAM_LAYOUT.add("nav_key", 1, "the episode's navigation-error key, an integer < "
                               "2^53 (prox_env.task.navigation; unused while navigation is off)")
 PARAM_SIZE = PARAM_LAYOUT.close(globals())

@@ -5,7 +5,7 @@
     traj.save("run.npz")
 
 The loop: at each control step k (t_k = k * control_period) the controller reads
-the :class:`~prox_env.relative.ControlSnapshot` (of the measured state when the
+the :class:`~prox_env.physics.relative.ControlSnapshot` (of the measured state when the
 scenario's ``navigation`` errors are on, keyed by ``navigation.seed``; the recorded
 histories and the metrics are the truth's), its command is saturated
 (Eq. 44), and the applied wrench is held while RK4 advances the truth model
@@ -15,6 +15,8 @@ compiled step runs).
 """
 
 from __future__ import annotations
+
+import os
 
 from dataclasses import dataclass, field
 
@@ -67,7 +69,7 @@ class Trajectory:
     finite state, whose errors the metrics are, and the remaining time is not run), or
     one of the statuses of a state outside the truth model's validity range
     (``"not_orthonormal"``, ``"unbound_orbit"``, ``"rate_beyond_validated"``:
-    :func:`prox_env.dynamics.state_health`), checked at every control step.
+    :func:`prox_env.physics.dynamics.state_health`), checked at every control step.
     ``saturation`` summarises the actuator saturation: the fraction of applied control
     steps at which any channel saturated, and ``saturated_to_end_s``, how long the
     command stayed saturated without a break up to the end of the run. ``safety``
@@ -99,11 +101,18 @@ class Trajectory:
                   "follower_xi", "eta", "xi_rel", "u_cmd", "u_applied")
 
     def save(self, path) -> None:
-        """Write every array (and the diagnostics, under their own names) to ``.npz``."""
+        """Write every array (and the diagnostics, under their own names) to ``.npz``
+        (``.npz`` appended to a name without it, as numpy does), atomically: a failed write
+        (disk full) leaves no file under that name (:func:`prox_env.files.atomic_write`)."""
+        from ..files import atomic_write
         arrays = {k: getattr(self, k) for k in self.ARRAY_KEYS}
         for k, v in self.diagnostics.items():
             arrays[f"diag_{k}"] = v
-        np.savez_compressed(path, **arrays)
+        path = os.fspath(path)
+        if not path.endswith(".npz"):
+            path += ".npz"
+        with atomic_write(path) as fh:
+            np.savez_compressed(fh, **arrays)
 
 
 def _record_body(x, off):
@@ -126,7 +135,7 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         keep_out_radius = real("keep_out_radius", keep_out_radius, (">=", 0.0), ("<=", 1e6))
     controller = ZeroController() if controller is None else controller
     integ = scenario.integration
-    n_ctrl, n_sub = integ.n_control_steps, integ.steps_per_control
+    n_ctrl, n_sub = integ.n_control_steps, integ.integrator_steps_per_control
     period = integ.control_period
     x, p = episode_arrays(scenario)  # the scenario's own conditions (the paper case)
     p_f = np.asarray(scenario.target.position, dtype=float)
@@ -191,13 +200,14 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         if k < n_ctrl and on_off:  # the pulse train; the record holds what it delivered
             widths = pulse_widths(u_app, limits, period, act.min_impulse_bit_Ns,
                                   act.pulse_quantum_s)
-            propagate_pulsed(x, t, integ.dt, n_sub, u_app, limits, widths, p)
+            propagate_pulsed(x, t, integ.step, n_sub, u_app, limits, widths, p,
+                             integ.max_rotation)
             dv, imp, mean_force = pulse_effort(u_app, limits, widths, period, p[P_FOLLOWER_M])
             rec["u_applied"][k, 3:] = mean_force
             pulsed_effort[0] += dv
             pulsed_effort[1] += imp
         elif k < n_ctrl:
-            propagate(x, t, integ.dt, n_sub, u_app, p)
+            propagate(x, t, integ.step, n_sub, u_app, p, integ.max_rotation)
         if progress is not None:
             progress(k + 1, n)
     rows = last + 1
