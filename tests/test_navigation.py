@@ -211,3 +211,39 @@ def test_navigation_key_reads_the_generator_without_drawing():
 def test_bad_settings_name_the_field(field, value, match):
     with pytest.raises(ConfigError, match=match):
         apply_overrides(load_scenario("paper_tf600"), {f"navigation.{field}": value})
+
+
+def test_the_safety_filter_reads_the_measured_state():
+    """Under navigation errors the filter acts on what the policy reads (a flight RTA has
+    nothing else): each step's filtered force is filter_force of the MEASURED state (the
+    one the observation encodes), bit for bit, and not that of the truth."""
+    from prox_env.physics.actuators import saturate
+    from prox_env.task.kernel import A_SAFETY, C_PERIOD, C_SAFETY
+    from prox_env.task.observation import encode
+    from prox_env.task.safety import FS_SIZE, SF_SIZE, filter_force
+    kw = dict(scenario_overrides={"navigation.scale": 3.0}, safety_filter=True, tf=60.0)
+    env = gym.make("prox_env/ProxOps-v0", **kw).unwrapped
+    obs, _ = env.reset(seed=2_000_015, options={"position": [0.0, 12.0, 0.0],
+                                                "velocity": [0.0, -1.2, 0.0]})
+    cfg, lim = env.setup.cfg, env.limits
+    fp = cfg[C_SAFETY:C_SAFETY + SF_SIZE]
+    acted = differs = 0
+    for _ in range(40):
+        x, acc = env.state, env._acc.copy()
+        xm = measured_state(x, acc[A_NAV_ERROR:A_NAV_ERROR + NAV_CHANNELS])
+        m = control_snapshot(xm, env._t, env.params, env.setup.p_f)
+        np.testing.assert_array_equal(obs, encode(m.eta_tilde, m.xi_rel, obs[12]))
+        a = np.r_[0.0, 0.0, 0.0, -np.sign(m.Q.T @ m.X)]  # the box's corner at the leader
+        phi_bar = saturate(a * lim, lim)[3:]
+        want, truth = np.empty(3), np.empty(3)
+        for state, out in ((xm, want), (x, truth)):
+            filter_force(state, phi_bar.copy(), cfg[C_PERIOD], fp, lim[3:],
+                         acc[A_SAFETY:A_SAFETY + FS_SIZE].copy(), out)
+        obs, _, te, tr, info = env.step(a)
+        np.testing.assert_array_equal(info["u_applied"][3:], want)
+        acted += not np.array_equal(want, phi_bar)
+        differs += not np.array_equal(want, truth)
+        if te or tr:
+            break
+    assert acted > 5 and differs > 5  # the filter acted, and the measured state mattered
+    assert info["status"] != "collision"

@@ -459,7 +459,8 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     torque u_law + ``C_APPROACH_TORQUE_SCALE`` f limits. Then the arithmetic of
     :func:`prox_env.sim.simulate`: u = sat(u_cmd) (Eq. 44), its force through the
     safety filter where ``C_SAFETY_ON`` (:func:`prox_env.task.safety.filter_force`,
-    its state and counts in ``acc``), then one constant-wrench segment
+    its state and counts in ``acc``; it reads the measured state where ``C_NAV_ON``, as
+    the policy does), then one constant-wrench segment
     (:func:`hold_segment`): steps of h from t_k = k * period with u held, step
     j starting at t_k + j h (as :func:`prox_env.dynamics.propagate`), the separation
     ||X|| checked on the grid of h / ``C_N_CHECK`` (on-off thrusters, ``C_ACTUATOR_MODE``:
@@ -517,7 +518,10 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     saturate_into(u_cmd, limits, u)
     if cfg[C_SAFETY_ON] != 0.0:  # run-time assurance: the nearest safe force in the box
         phi = np.empty(3)
-        code = filter_force(x, u[3:6], cfg[C_PERIOD], cfg[C_SAFETY:C_SAFETY + SF_SIZE],
+        # the filter reads what the policy reads: the measured state (docs/model.md §12.7)
+        xf = measured_state(x, acc[A_NAV_ERROR:A_NAV_ERROR + NAV_CHANNELS]) \
+            if cfg[C_NAV_ON] != 0.0 else x
+        code = filter_force(xf, u[3:6], cfg[C_PERIOD], cfg[C_SAFETY:C_SAFETY + SF_SIZE],
                             limits[3:6], acc[A_SAFETY:A_SAFETY + FS_SIZE], phi)
         if code & FILTER_CHANGED:
             dsq = 0.0

@@ -188,7 +188,9 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         u_cmd = check_wrench(controller(measured), name)
         u_app = saturate(u_cmd, limits)
         if settings is not None and k < n_ctrl:
-            codes[k] = filter_force(x, u_app[3:].copy(), period, fp, limits[3:], fstate, phi)
+            # the filter reads what the controller reads: the measured state (model.md §12.7)
+            codes[k] = filter_force(measured_state(x, nav_err) if nav_on else x,
+                                    u_app[3:].copy(), period, fp, limits[3:], fstate, phi)
             if codes[k] & FILTER_CHANGED:
                 delta[k] = float(np.linalg.norm((phi - u_app[3:]) / limits[3:]))
                 u_app[3:] = phi
