@@ -41,6 +41,8 @@ from ..physics.actuators import wrench_limits
 from ..scenario.config import (STEPPINGS, Scenario, apply_overrides, load_scenario,
                                parse_overrides)
 from ..task.episode import EpisodeConditions, RandomizationRanges
+from ..physics.actuators import ACTUATOR_MODES
+from ..task.navigation import navigation_settings
 from ..task.kernel import (CFG_LAYOUT, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR, O_POS_ERR,
                            OBS_EXTRA_FILTER, OBS_EXTRA_FILTER_LAW, OBS_EXTRA_GUIDANCE,
                            OBS_EXTRA_NONE, OBS_EXTRA_SIZES, REWARD_COLUMNS, STATUS_NAMES,
@@ -342,9 +344,13 @@ def make_setup(options: EnvOptions | None = None, **kwargs: Any) -> EnvSetup:
         capture_speed=0.0 if g is None else g.capture_speed_mps,
         capture_lead=0.0 if g is None else g.capture_lead_s,
         approach_torque_scale=0.0 if g is None else g.approach_torque_scale,
+        actuator_mode=float(ACTUATOR_MODES.index(scen.actuators.mode)),
+        min_impulse_bit=scen.actuators.min_impulse_bit_Ns,
+        pulse_quantum=scen.actuators.pulse_quantum_s,
         safety_on=0.0 if sf is None else 1.0,
         safety=(np.zeros(SF_SIZE) if sf is None
-                else filter_params(sf, scen, opts.randomization, keep_out)))
+                else filter_params(sf, scen, opts.randomization, keep_out)),
+        **navigation_settings(scen))
     cfg.setflags(write=False)
     return EnvSetup(options=opts, scenario=scen, limits=limits, p_f=p_f, cfg=cfg,
                     pinned=_pinned_conditions(opts, scen))
