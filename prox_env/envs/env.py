@@ -20,12 +20,14 @@ from gymnasium import utils
 from .env_setup import (EnvOptions, as_action, check_reset_position, make_setup, make_spaces,
                         options_table, reset_info, step_info)
 from ..task.episode import EpisodeConditions, sample_episode, episode_arrays
-from ..task.kernel import (B_ACC, B_CFG, B_OBS, B_OUT, B_P, B_X, BUF_SIZE, O_ATT_ERR, O_POS_ERR,
-                           O_REWARD, O_T, STATUS_COLLISION, STATUS_NAMES, STATUS_RUNNING,
-                           STATUS_TIME_LIMIT, start_record_buffer, transition_buffer)
+from ..task.kernel import (B_ACC, B_CFG, B_OBS, B_OUT, B_P, B_X, BUF_SIZE, C_NAV_ON, O_ATT_ERR,
+                           O_POS_ERR, O_REWARD, O_T, STATUS_COLLISION, STATUS_NAMES,
+                           STATUS_RUNNING, STATUS_TIME_LIMIT, policy_snapshot,
+                           start_record_buffer, transition_buffer)
 from ..scenario.config import Scenario
 from ..task.observation import OBS_SIZE, observation_table
-from ..physics.relative import control_snapshot, relative_pose
+from ..physics.relative import relative_pose
+from ..task.navigation import navigation_key
 from ..task.safety import safety_filter_table
 from ..task.scoring import reward_weights_table
 
@@ -152,6 +154,26 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     the episode running returns only `t` and `status`; the step that ends it, and every
     reset, return the full info above; `env.unwrapped.step_info()` gives the full info of
     the last step at any time (the vector env's `applied_wrench`, each row's `u_applied`).
+
+    ## Navigation errors and on-off thrusters
+    Two scenario sections (set them in the scenario file or through `scenario_overrides`),
+    both off by default, when every id is bit-identical to a scenario without them:
+
+    * `navigation.scale` (default 0: off) multiplies the standard deviations of the
+      relative-navigation errors (docs/model.md §13): white noise plus a Gauss–Markov bias
+      (`navigation.correlation_time_s`, 100 s) on the relative attitude
+      (`attitude_white_deg` 0.2, `attitude_bias_deg` 0.2), position (`position_white_m`
+      0.02, `position_bias_m` 0.02), angular velocity (`angular_velocity_white_radps`
+      2e-4, `angular_velocity_bias_radps` 1e-4) and velocity (`velocity_white_mps` 2e-3,
+      `velocity_bias_mps` 1e-3). The observation, the base laws and
+      `control_snapshot()` read the measured state; the reward, `info` and the metrics
+      the truth (`control_snapshot(truth=True)`).
+    * `actuators.mode` (default `continuous`): `on_off` delivers the force with per-axis
+      on-off thrusters of thrust `force_max`, pulse-width modulated within each control
+      period, with a minimum impulse bit (`actuators.min_impulse_bit_Ns`, 0.05 N s) and an
+      on-time resolution (`actuators.pulse_quantum_s`, 0.005 s) (docs/model.md §14);
+      `info["u_applied"]` is then the mean delivered force and `delta_v_mps` integrates
+      the pulses.
 
     ## Safety filter
     `safety_filter=True` (or a dict of the settings below) flies any policy under the
@@ -315,23 +337,28 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
         """The episode status string, None before the first reset."""
         return None if self._status is None else STATUS_NAMES[self._status]
 
-    def control_snapshot(self):
+    def control_snapshot(self, *, truth: bool = False):
         """The :class:`~prox_env.relative.ControlSnapshot` of the current state: the
-        privileged state a controller (TSMC, AVFTC) reads, from the env's own state."""
+        privileged state a controller (TSMC, AVFTC) reads, from the env's own state. With
+        the scenario's navigation errors on it is the MEASURED state (the same the
+        observation and the kernel's base laws read); ``truth=True``: the true state."""
         if self._status is None:
             raise RuntimeError("control_snapshot() before reset()")
-        return control_snapshot(self._x, self._t, self._p, self.setup.p_f)
+        return policy_snapshot(self._x, self._t, self._p, self.setup.p_f, self._cfg,
+                               self._acc, truth)
 
     # ---------------------------------------------------------------- Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode: ``(observation, info)``. ``seed`` reseeds ``np_random``;
         ``options`` pins initial conditions (Starting State in the class docstring)."""
         super().reset(seed=seed)
+        # reads the generator, draws nothing; without errors the scenario's seed (as simulate)
+        key = navigation_key(self.np_random) if self._cfg[C_NAV_ON] != 0.0 else None
         cond = sample_episode(self.np_random, self.setup.scenario, self.setup.randomization,
                               options, fixed=self.setup.pinned)
         if options and "position" in options:
             check_reset_position(self.setup, cond)
-        self._x[:], self._p[:] = episode_arrays(self.setup.scenario, cond)
+        self._x[:], self._p[:] = episode_arrays(self.setup.scenario, cond, key)
         self.conditions = cond
         self._k = 0
         self._t = 0.0

@@ -337,4 +337,6 @@ P_DIST_PERIOD_FAST = PARAM_LAYOUT.add("dist_period_fast", 1, "period T1 (s) of t
                                       "terms sin(pi t / T1), cos(pi t / T1)")
 P_DIST_PERIOD_SLOW = PARAM_LAYOUT.add("dist_period_slow", 1, "period T2 (s) of the terms "
                                       "sin(pi t / T2), cos(pi t / T2)")
+P_NAV_KEY = PARAM_LAYOUT.add("nav_key", 1, "the episode's navigation-error key, an integer < "
+                              "2^53 (prox_env.task.navigation; unused while navigation is off)")
 PARAM_SIZE = PARAM_LAYOUT.close(globals())
