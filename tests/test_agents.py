@@ -162,7 +162,7 @@ def test_model_trained_on_another_observation_layout(trained, tmp_path):
 
 
 @pytest.mark.slow  # loads the shipped agents (torch) and flies a 600 s episode each
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "guidance"])
 def test_shipped_models_load_and_fly_the_paper_case(algo):
     """The committed models (agents/models/<algo>/) run one full paper episode and end
     within the issue's bar of 5 m and 5 deg."""
