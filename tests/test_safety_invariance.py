@@ -35,8 +35,11 @@ MANY = settings(max_examples=500, deadline=None,
 
 
 @functools.lru_cache(maxsize=None)
-def _env(period: float, perigee: bool, dist_scale: float, speed_limit: bool):
+def _env(period: float, perigee: bool, dist_scale: float, speed_limit: bool,
+         on_off: bool = False):
     overrides = {"disturbance.scale": dist_scale}
+    if on_off:  # pulse-width modulated on-off thrusters (docs/model.md §14)
+        overrides["actuators.mode"] = "on_off"
     if perigee:  # the largest gravity differences
         overrides["leader.orbit.nu_deg"] = 0.0
     return ProxOpsEnv(control_period=period, tf=period * math.ceil(HORIZON_S / period),
@@ -120,8 +123,9 @@ CASES = dict(
 
 
 def _no_policy_enters(period, perigee, dist_scale, speed_limit, direction, gap, closing,
-                      tangential, tangent_angle, rate, mass, inertia, phase, kind, seed):
-    env = _env(period, perigee, dist_scale, speed_limit)
+                      tangential, tangent_angle, rate, mass, inertia, phase, kind, seed,
+                      on_off=False):
+    env = _env(period, perigee, dist_scale, speed_limit, on_off)
     rho = R_S + 1e-6 + gap
     _start(env, direction, rho, closing, tangential, tangent_angle, rate, mass, inertia,
            phase)
@@ -135,15 +139,28 @@ def _no_policy_enters(period, perigee, dist_scale, speed_limit, direction, gap, 
         if term or trunc:
             break
     assert info["status"] != "collision"
-    # the barrier's radius, not just 1 m (to SAFE_SET_TOL and the ECI rounding)
+    # the barrier's radius, not just 1 m (to SAFE_SET_TOL and the ECI rounding); on-off
+    # thrusters: the radius is r_s + pwm_allowance, and the pulses stay within it of that
     assert info["min_separation_m"] >= R_S - 1e-5
-    assert info["safety_uncertified"] == 0
+    if not on_off:  # (the pulses may leave h_n a little below 0 at a period's end: the
+        # filter then brakes along n and counts the step, docs/model.md §12.7)
+        assert info["safety_uncertified"] == 0
+    return info
 
 
 @SETTINGS
 @given(**CASES)
 def test_no_policy_enters_the_keep_out_sphere(**case):
     _no_policy_enters(**case)
+
+
+@SETTINGS
+@given(**CASES)
+def test_on_off_thrusters_keep_out_of_the_barrier_radius(**case):
+    """The same fuzzed cases with pulse-width modulated on-off thrusters: the filter
+    certifies the held force, the pulses front-load its impulse; the barrier radius grows
+    by prox_env.task.safety.pwm_allowance, and the separation stays above r_s."""
+    _no_policy_enters(**case, on_off=True)
 
 
 @pytest.mark.slow

@@ -223,11 +223,30 @@ def _factor_range(given, default_lo: float, default_hi: float) -> tuple[float, f
     return float(default_lo), float(default_hi)
 
 
+def pwm_allowance(scenario, m_lo: float) -> float:
+    """Extra barrier radius (m) for on-off thrusters (docs/model.md §12.7), 0 with
+    continuous actuators. The filter certifies the force held over the control period T;
+    pulse-width modulation delivers the same impulse front-loaded (full thrust for
+    w = |phi| T / phi_max, then nothing), and the impulse bit and the on-time quantum change
+    it by at most max(min_impulse_bit, quantum phi_max / 2) per axis. Within the period the
+    pulse train's position then differs from the held force's by at most
+    sqrt(3) (phi_max T^2 / 8 + max(min_impulse_bit, quantum phi_max / 2) T) / m_lo
+    (per axis w (T - w) phi_max / (2 m) <= phi_max T^2 / (8 m)); the barrier radius grows by
+    that much, so the pulses keep the separation above keep_out + margin."""
+    act = scenario.actuators
+    if act.mode != "on_off":
+        return 0.0
+    T = scenario.integration.control_period
+    impulse_error = max(act.min_impulse_bit_Ns, 0.5 * act.pulse_quantum_s * act.force_max)
+    return math.sqrt(3.0) * (act.force_max * T * T / 8.0 + impulse_error * T) / m_lo
+
+
 def filter_params(settings: SafetyFilter, scenario, randomization=None,
                   keep_out_radius: float = 1.0) -> np.ndarray:
     """The compiled filter's parameter vector (``SF_*``) of ``settings`` on a task: the
     scenario (its limits, constants, nominal follower, leader and disturbance), the
-    randomisation ranges (None: the fixed case) and the keep-out radius (m)."""
+    randomisation ranges (None: the fixed case) and the keep-out radius (m). With on-off
+    thrusters the barrier radius adds :func:`pwm_allowance`."""
     fol, act = scenario.follower, scenario.actuators
     if randomization is not None:
         m_lo, m_hi = randomization.mass_factor
@@ -254,7 +273,7 @@ def filter_params(settings: SafetyFilter, scenario, randomization=None,
     lam0 = float(np.linalg.eigvalsh(np.asarray(lead.inertia, dtype=float))[2])
     phi_max, tau_max = act.force_max, act.torque_max
     return SF_LAYOUT.pack(
-        r_s=keep_out_radius + settings.margin_m,
+        r_s=keep_out_radius + settings.margin_m + pwm_allowance(scenario, m_lo),
         a1=settings.braking_fraction * phi_max / m_hi,
         m_lo=m_lo, m_hi=m_hi, dist_acc=phi_d / m_lo, mu=c.mu,
         j2_coef=J2_GRADIENT_FACTOR * c.mu * c.j2 * c.r_earth ** 2,
