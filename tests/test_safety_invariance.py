@@ -223,8 +223,9 @@ def test_vector_env_runs_the_same_filter():
     """Rows of the vector env reproduce single envs under the filter, bit for bit."""
     from prox_env.envs.vector_env import ProxOpsVectorEnv
     n = 3
-    venv = ProxOpsVectorEnv(num_envs=n, safety_filter=True, tf=120.0)
-    single = ProxOpsEnv(safety_filter=True, tf=120.0)
+    both = {"speed_limit": True}  # both constraints (the speed limit acts here)
+    venv = ProxOpsVectorEnv(num_envs=n, safety_filter=both, tf=120.0)
+    single = ProxOpsEnv(safety_filter=both, tf=120.0)
     pos = [[0.0, 30.0, 0.0], [0.0, 0.0, 12.0], [20.0, 0.0, 0.0]]
     rows = [dict(position=p, velocity=[0.0, -0.5, 0.0]) for p in pos]
     outs = []

@@ -19,7 +19,7 @@ and the feasibility argument are derived):
    end: a half-space n1 . phi >= beta1 (:func:`keep_out_constraint`). The braking
    deceleration a = braking_fraction * phi_max / m_max is what makes the half-space
    feasible within the box at every state of the safe set.
-2. **Speed limit** (best effort, dropped first): ||v|| <= V(rho), V = v0 + k (rho - r_s)
+2. **Speed limit** (best effort, dropped first; off by default, ``speed_limit``): ||v|| <= V(rho), V = v0 + k (rho - r_s)
    near the leader (the docking constraint of safe-autonomy-sims), continued by the
    braking curve sqrt(V*^2 + 2 a2 (.)) beyond V* = a2 / k so that V V' <= a2 (always
    feasible alone); an exponential CBF dh/dt >= -alpha h evaluated at the control
@@ -95,8 +95,8 @@ class SafetyFilter(Section):
     margin_m: float = 0.05
     #: Fraction κ₁ of the guaranteed authority φ_max / m_max that the keep-out barrier's braking curve assumes (a = κ₁ φ_max / m_max); the rest, 1 − κ₁, covers the disturbance, gravity and rotation margins (docs/model.md §12.3). In (0, 1).
     braking_fraction: float = 0.7
-    #: Apply the speed limit ||v|| <= V(ρ) as well (the keep-out barrier is always on).
-    speed_limit: bool = True
+    #: Apply the speed limit ||v|| <= V(ρ) as well (the keep-out barrier, which alone carries the guarantee, is always on). Off by default: it is a best-effort condition, not part of the certificate, and it blocks a minimum-fuel approach (the `mpc` controller: 0 of 20 held-out episodes succeed with it, 20 of 20 without; docs/model.md §12.4).
+    speed_limit: bool = False
     #: Speed limit v₀ (m/s) at the barrier radius r_s (safe-autonomy-sims' docking speed 0.2 m/s).
     speed_at_keep_out_mps: float = 0.2
     #: Slope k (1/s) of the speed limit V = v₀ + k (ρ − r_s) near the leader (0.03: above the approach of the sliding-mode laws, whose sliding surface flies ‖v‖ ≈ 0.016 ρ).
