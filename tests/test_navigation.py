@@ -247,3 +247,28 @@ def test_the_safety_filter_reads_the_measured_state():
             break
     assert acted > 5 and differs > 5  # the filter acted, and the measured state mattered
     assert info["status"] != "collision"
+
+
+def test_simulate_filters_the_measured_state_as_the_kernel_does():
+    """simulate(..., safety_filter=True) under navigation errors: the same filtered forces
+    as the kernel's (which reads the measured state, test above), bit for bit, from a start
+    8 m from the leader closing at 1 m/s where the filter acts."""
+    s = apply_overrides(load_scenario("paper_tf300"), {
+        "integration.control_period": 1.0, "integration.tf": 60.0, "navigation.scale": 3.0,
+        "initial_relative.position": [0.0, 8.0, 0.0],
+        "initial_relative.velocity": [0.0, -1.0, 0.0]})
+    env = ResidualProxOpsEnv(base_controller="avftc", scenario=s, randomization=None,
+                             action_scale=0.0, observation="v0", action_filter_s=0.0,
+                             safety_filter=True)
+    env.reset(seed=2_000_016)
+    key = int(env.params[P_NAV_KEY])
+    u = []
+    while True:
+        _, _, te, tr, info = env.step(np.zeros(6))
+        u.append(info["u_applied"])
+        if te or tr:
+            break
+    traj = simulate(apply_overrides(s, {"navigation.seed": key}), make_controller("avftc", s),
+                    safety_filter=True)
+    assert info["safety_interventions"] > 0 and traj.safety["safety_interventions"] > 0
+    np.testing.assert_array_equal(np.array(u), traj.u_applied[:-1])
