@@ -805,26 +805,41 @@ def plot_campaign(rows: list[dict], campaign: Campaign, out_png) -> bool:
 # --------------------------------------------------------------------------------------
 
 
-#: Most plugin modules a campaign record may name (what ``--resume`` imports again; each
-#: name is checked as a dotted module name by :func:`prox_env.baselines.import_plugins`).
+#: Most plugin modules a campaign record may name (``--resume`` checks that each is passed
+#: with ``--import``; a campaign folder never makes this process import anything).
 MAX_IMPORTS = 64
 
 
 def recorded_imports(out_dir) -> tuple[str, ...]:
     """The plugin modules recorded in a campaign folder's ``campaign.json`` (what
-    ``--resume`` imports again); none if the folder has no record."""
+    ``--resume`` needs passed with ``--import``); none if the folder has no record."""
     record = Path(out_dir) / "campaign.json"
     if not record.is_file():
         return ()
     data = files.read_json(record)  # bounded; a broken file is one line naming it
     if not isinstance(data, dict):
         raise ConfigError(f"{record}: not a campaign record (not a JSON object)")
+    from prox_env.baselines.plugins import _MODULE_NAME
     imports = data.get("imports") or []
     if not isinstance(imports, list) or len(imports) > MAX_IMPORTS or not all(
-            isinstance(m, str) for m in imports):
+            isinstance(m, str) and _MODULE_NAME.match(m) for m in imports):
         raise ConfigError(f"{record}: 'imports' must be a list of at most {MAX_IMPORTS} "
-                          f"module names, got {files.shown(imports)}")
+                          f"dotted module names, got {files.shown(imports)}")
     return tuple(imports)
+
+
+def check_resume_imports(out_dir, imports: Sequence[str]) -> None:
+    """Refuse to resume the campaign in ``out_dir`` unless every plugin module its
+    ``campaign.json`` records is in ``imports`` (the ``--import`` of the resume command).
+    A campaign folder is untrusted input: it is read, never executed, so the modules it
+    names are imported only when the user names them again; a :class:`ConfigError` (one
+    line) names the missing ones and the flag to pass."""
+    missing = [m for m in recorded_imports(out_dir) if m not in set(imports)]
+    if missing:
+        flags = " ".join(f"--import {m}" for m in missing)  # dotted names (recorded_imports)
+        raise ConfigError(f"--resume {out_dir}: the campaign ran with plugin module(s) "
+                          f"{', '.join(missing)}, which a campaign folder never imports by "
+                          f"itself; pass {flags} to resume it")
 
 
 def _merged_imports(*lists: Sequence[str]) -> tuple[str, ...]:
@@ -864,7 +879,8 @@ def run_campaign(campaign: Campaign, out_dir, *, backend: str = "local",
     one); each chunk run again for another reason than being missing is named on ``log``
     (default stderr) and listed in ``rerun``. ``imports``: plugin modules (``--import``)
     imported here and by every worker process or Ray task, and recorded in
-    ``campaign.json`` (a resumed campaign imports the recorded ones too)."""
+    ``campaign.json``; a resumed campaign must be given every module its record names
+    (:func:`check_resume_imports`: the folder's record is never imported from)."""
     if backend not in ("local", "ray"):
         raise ConfigError(f"--backend must be local or ray, got {backend!r}")
     if campaign.yardstick:
@@ -891,7 +907,7 @@ def run_campaign(campaign: Campaign, out_dir, *, backend: str = "local",
             raise ConfigError(f"--resume {out}: that folder holds another campaign "
                               f"({files.shown(stored.get('name'))}); the file or its values "
                               f"changed")
-        imports = _merged_imports(recorded_imports(out), imports)
+        check_resume_imports(out, imports)
         files.mark_run(out, "campaign")
     from prox_env.baselines.plugins import import_plugins
     imports = import_plugins(_merged_imports(imports))

@@ -219,11 +219,10 @@ def cmd_campaign(args) -> int:
     from prox_env.agents.signals import exit_status
     from prox_env.baselines.report import prepare_output_dir
 
-    imports = tuple(args.imports)
+    imports = tuple(args.imports)  # imported by main(); a campaign folder never names them
     if args.resume and args.out:  # the plugins the campaign ran with, before its file is checked
-        from prox_env.agents.campaign import recorded_imports
-        from prox_env.baselines.plugins import import_plugins
-        imports = import_plugins(dict.fromkeys((*recorded_imports(args.out), *imports)))
+        from prox_env.agents.campaign import check_resume_imports
+        check_resume_imports(args.out, imports)
     campaign = load_campaign(args.campaign)
     _trust(args)
     if args.backend == "ray":

@@ -1,6 +1,7 @@
 """Plugins reach every process: a controller in a user's module, brought in by
 ``--import MODULE`` or by an entry point of group ``prox_env.controllers``, flies in
-``evaluate``, in a campaign's worker processes (and their ``--resume``) and in Ray tasks;
+``evaluate``, in a campaign's worker processes (and their ``--resume``, which imports only
+what its own ``--import`` names) and in Ray tasks;
 a bad module, a module that raises, and a name clashing with a built-in are one line.
 
 The example plugin is ``examples/pd_controller_plugin/`` (a module registering ``pd``
@@ -180,11 +181,47 @@ def test_a_sweep_tunes_a_plugins_gains(fresh, tmp_path):
     assert len(result["trials"]) == 1 and result["best_value"] > 0.0
 
 
+def test_resume_never_imports_a_module_the_campaign_folder_names(fresh, tmp_path, capsys):
+    """A campaign folder is untrusted input: a ``campaign.json`` naming a module whose
+    import has a side effect makes ``--resume`` without ``--import`` refuse in one line
+    (exit 2) naming the module and the flag, and the module is never imported; with
+    ``--import`` it resumes (the missing chunk run again, the rows unchanged)."""
+    import yaml
+    marker = tmp_path / "imported.txt"
+    _write_module(tmp_path, "plugin_side_effect",
+                  f"open({str(marker)!r}, 'a').write('imported\\n')\n")
+    fresh.syspath_prepend(str(tmp_path))
+    tiny = dict(name="tiny_resume", policies=["zero"], episodes=2, chunk_episodes=1, seed=0,
+                grid={"disturbance.scale": [0.0]}, env_kwargs={"tf": 20.0}, yardstick=False)
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(tiny))
+    out = tmp_path / "run"
+    argv = ["campaign", str(path), "--no-progress", "--no-plots", "--out", str(out)]
+    assert main(argv) == 0
+    whole = (out / "episodes.csv").read_text()
+    record = json.loads((out / "campaign.json").read_text())
+    (out / "campaign.json").write_text(json.dumps({**record, "imports": ["plugin_side_effect"]}))
+    sorted((out / "chunks").glob("*.csv"))[0].unlink()  # as after Ctrl-C
+    capsys.readouterr()
+    err = _one_line_error(capsys, [*argv, "--resume"])
+    assert "plugin_side_effect" in err and "--import plugin_side_effect" in err, err
+    assert not marker.exists() and "plugin_side_effect" not in sys.modules
+    with pytest.raises(ValueError, match="--import plugin_side_effect"):  # the Python route
+        run_campaign(Campaign(**tiny), out, resume=True, progress=False, plots=False)
+    assert not marker.exists()
+    assert len(list((out / "chunks").glob("*.csv"))) == 1  # nothing ran
+    assert main([*argv, "--resume", "--import", "plugin_side_effect"]) == 0
+    assert marker.read_text() == "imported\n"
+    assert (out / "episodes.csv").read_text() == whole
+    assert json.loads((out / "campaign.json").read_text())["imports"] == ["plugin_side_effect"]
+
+
 @pytest.mark.slow
-def test_resume_in_a_new_process_imports_the_recorded_plugins(tmp_path):
-    """``prox-env campaign --resume`` in a fresh process, without ``--import``: the plugin
-    recorded in campaign.json is imported before the campaign file is checked, and the
-    resumed workers import it; the rows are those of an uninterrupted run."""
+def test_resume_in_a_new_process_needs_the_recorded_plugins_passed(tmp_path):
+    """``prox-env campaign --resume`` in a fresh process: without ``--import`` it refuses
+    in one line naming the plugin recorded in campaign.json (a folder never makes it
+    import anything); with it, the resumed workers import it and the rows are those of an
+    uninterrupted run."""
     path = tmp_path / "pd_small.yaml"
     import yaml
     path.write_text(yaml.safe_dump({**CAMPAIGN, "policies": list(CAMPAIGN["policies"]),
@@ -199,7 +236,12 @@ def test_resume_in_a_new_process_imports_the_recorded_plugins(tmp_path):
     whole = (out / "episodes.csv").read_text()
     for chunk in sorted((out / "chunks").glob("*.csv"))[:2]:
         chunk.unlink()  # as after Ctrl-C
-    again = subprocess.run([*cli, "--resume", "--out", str(out)], env=env,
+    refused = subprocess.run([*cli, "--resume", "--out", str(out)], env=env,
+                             capture_output=True, text=True, timeout=600)
+    assert refused.returncode == 2, refused.stderr[-2000:]
+    assert len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+    assert f"--import {PLUGIN}" in refused.stderr
+    again = subprocess.run([*cli, "--resume", "--import", PLUGIN, "--out", str(out)], env=env,
                            capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr[-2000:]
     assert (out / "episodes.csv").read_text() == whole
