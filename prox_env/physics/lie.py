@@ -201,48 +201,15 @@ def log_so3(R):
     ~2e-14 of pi, where +Theta and -Theta are both logarithms), the returned
     Theta has |Theta| = pi and its largest-magnitude component positive.
     """
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    q = np.empty(4)  # [w, x, y, z]
-    i = 0
-    for k in range(1, 3):
-        if R[k, k] > R[i, i]:
-            i = k
-    if tr >= R[i, i]:
-        s = 2.0 * np.sqrt(1.0 + tr)
-        q[0] = 0.25 * s
-        q[1] = (R[2, 1] - R[1, 2]) / s
-        q[2] = (R[0, 2] - R[2, 0]) / s
-        q[3] = (R[1, 0] - R[0, 1]) / s
-    else:
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
-        q[0] = (R[k, j] - R[j, k]) / s
-        q[1 + i] = 0.25 * s
-        q[1 + j] = (R[j, i] + R[i, j]) / s
-        q[1 + k] = (R[k, i] + R[i, k]) / s
-    v = q[1:]
-    sv = _norm3(v)
-    if sv == 0.0:
-        return np.zeros(3)
-    w = q[0]
-    if abs(w) <= HALF_TURN_TOL:  # half-turn: fix the sign by the axis
-        m = 0
-        for k in range(1, 3):
-            if abs(v[k]) > abs(v[m]):
-                m = k
-        if v[m] < 0.0:
-            v = -v
-        w = 0.0
-    elif w < 0.0:  # q and -q are the same rotation: take |theta| < pi
-        v = -v
-        w = -w
-    return (2.0 * np.arctan2(sv, w) / sv) * v
+    out = np.empty(3)
+    log_so3_into(R, out, np.empty(4))  # one implementation (below): q = [w, x, y, z]
+    return out
 
 
 # ----------------------------------------------------------------- without allocation
-# The same arithmetic as mat_mul, mat_vec, hat3, _so3_poly and log_so3, operation for
-# operation (so the results are bit-identical, tests/test_lie.py), writing into arrays the
-# caller provides: the kernel's relative state allocates nothing.
+# The same arithmetic as mat_mul, mat_vec, hat3 and _so3_poly, operation for operation (so
+# the results are bit-identical, tests/test_lie.py), writing into arrays the caller
+# provides: the kernel's relative state allocates nothing. log_so3 is log_so3_into itself.
 @numba.njit(cache=True)
 def mat_mul_into(A, B, C):
     """C = A B (3x3 views; C must not overlap A or B), as :func:`mat_mul`."""
@@ -291,7 +258,8 @@ def so3_poly_into(w, p1, p2, M, W, WW):
 
 @numba.njit(cache=True)
 def log_so3_into(R, out, q):
-    """out = log(R)^v (3,), as :func:`log_so3` (q: 4 floats of scratch)."""
+    """out = log(R)^v (3,): :func:`log_so3` (the one implementation; see its docstring for
+    Shepperd's branch and the half-turn convention), q: 4 floats of scratch."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     i = 0
     for k in range(1, 3):
