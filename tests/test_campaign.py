@@ -66,11 +66,11 @@ def test_an_interrupted_local_pool_stops_its_workers():
 
 
 @pytest.mark.slow  # a campaign on Ray
-def test_ray_backend_gives_the_same_rows_with_a_killed_worker(local_rows, tmp_path, monkeypatch):
-    pytest.importorskip("ray")
-    pid_dir = tmp_path / "pids"
-    pid_dir.mkdir()
-    monkeypatch.setenv(camp.PID_DIR_ENV, str(pid_dir))
+@pytest.mark.xdist_group("ray")
+def test_ray_backend_gives_the_same_rows_with_a_killed_worker(local_rows, ray_cluster, tmp_path):
+    pid_dir = ray_cluster  # the shared Ray's tasks write their pid here (conftest)
+    for stale in pid_dir.glob("*.pid"):  # an earlier Ray test's: never a pid to kill
+        stale.unlink()
     killed = []
 
     def killer():  # kill the first worker that starts a chunk, once, mid-chunk

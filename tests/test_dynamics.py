@@ -165,32 +165,33 @@ def assert_close_to_converged(x_fast, x_ref, pos_tol=1e-2, att_tol=1e-6):
 
 
 @pytest.mark.slow  # a long reproduction (600 s against a converged run)
-def test_full_torque_and_force_600s_matches_converged_solution():
+def test_full_torque_and_force_600s_matches_converged_solution(dop853):
     """The scheme's ERROR (not its implementation): full torque spins the follower up
-    to ~0.9 rad/s in 600 s; position within 1 cm and attitude within 1e-6 rad of
-    DOP853 at rtol 1e-12 on the paper-form literal derivative (measured: 4e-6 m,
-    2.4e-9 rad; the old RK4 on the body velocity was off by 1.1 m and 5e-5 rad)."""
+    to ~0.9 rad/s in 600 s, here in one 6000-step call; position within 1 cm and attitude
+    within 1e-6 rad of DOP853 at rtol 1e-12 on the paper-form literal derivative
+    (measured: 4e-6 m, 2.4e-9 rad; the old RK4 on the body velocity was off by 1.1 m and
+    5e-5 rad). The reference is solved period by period (the control is constant, so it
+    is the same converged solution) and shared with tests/test_integrator_accuracy.py."""
     scenario = load_scenario("paper_tf600")
     p = episode_arrays(scenario)[1]
     x0 = episode_arrays(scenario)[0]
-    u = np.array([0.01] * 3 + [5.67] * 3)
+    u = dop853.cases["full torque + full force"](0)
     x = x0.copy()
     dynamics.propagate(x, 0.0, 0.1, 6000, u, p)
     assert np.linalg.norm(x[FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]) > 0.8
-    assert_close_to_converged(x, reference.solve_ref(x0, 0.0, 600.0, u, p))
+    assert_close_to_converged(x, dop853("paper_tf600", "full torque + full force", 600)[-1])
 
 
-def test_bang_bang_control_matches_converged_solution():
-    """Period-2 bang-bang on every channel (1 s control periods) over 120 s."""
+def test_bang_bang_control_matches_converged_solution(dop853):
+    """Period-2 bang-bang on every channel (1 s control periods) over 120 s (its DOP853
+    reference: the first 120 periods of test_integrator_accuracy's, solved once)."""
     scenario = load_scenario("paper_tf600")
     p = episode_arrays(scenario)[1]
     x = episode_arrays(scenario)[0]
-    y = x.copy()
-    limits = np.array([0.01] * 3 + [5.67] * 3)
+    control = dop853.cases["period-2 bang-bang"]
     for k in range(120):
-        u = limits if k % 2 == 0 else -limits
-        dynamics.propagate(x, float(k), 0.1, 10, u, p)
-        y = reference.solve_ref(y, float(k), float(k + 1), u, p)
+        dynamics.propagate(x, float(k), 0.1, 10, control(k), p)
+    y = dop853("paper_tf600", "period-2 bang-bang", 120)[-1]
     assert_close_to_converged(x, y, pos_tol=1e-4, att_tol=1e-9)
 
 

@@ -17,7 +17,7 @@ import pytest
 
 pytest.importorskip("scipy")
 
-from prox_env.physics import dynamics, reference  # noqa: E402
+from prox_env.physics import dynamics  # noqa: E402
 from prox_env.scenario.config import load_scenario  # noqa: E402
 from prox_env.task.episode import episode_arrays  # noqa: E402
 from prox_env.physics.layout import (FOLLOWER, LEADER, P_J2, P_MU, P_RE, S_B,  # noqa: E402
@@ -26,14 +26,12 @@ from prox_env.physics.layout import (FOLLOWER, LEADER, P_J2, P_MU, P_RE, S_B,  #
 pytestmark = pytest.mark.slow  # every test integrates 600 s or 10 orbits against scipy's DOP853
 
 H, PERIOD, TF = 0.1, 1.0, 600.0
-LIMITS = np.array([0.01] * 3 + [5.67] * 3)
 POS_TOL_M, ATT_TOL_RAD = 0.01, 1e-6
-CASES = {
-    "zero control": lambda k: np.zeros(6),
-    "full-torque spin-up": lambda k: np.r_[LIMITS[:3], 0.0, 0.0, 0.0],
-    "full torque + full force": lambda k: LIMITS.copy(),
-    "period-2 bang-bang": lambda k: LIMITS * (1.0 if k % 2 == 0 else -1.0),
-}
+#: The cases (conftest.DOP853_CASES: zero control, full-torque spin-up, full torque + full
+#: force, period-2 bang-bang); their DOP853 references are solved once per session
+#: (conftest's ``dop853`` fixture) and shared with tests/test_dynamics.py.
+CASES = ("zero control", "full-torque spin-up", "full torque + full force",
+         "period-2 bang-bang")
 
 
 def rotation_angle(Ra, Rb):
@@ -46,16 +44,16 @@ def paper():
     return episode_arrays(load_scenario("paper_tf600"))
 
 
-@pytest.mark.parametrize("case", list(CASES))
-def test_600_s_within_1_cm_and_1e_6_rad_of_dop853(paper, case):
+@pytest.mark.parametrize("case", CASES)
+def test_600_s_within_1_cm_and_1e_6_rad_of_dop853(paper, case, dop853):
     x0, p = paper
-    control = CASES[case]
-    x, y = x0.copy(), x0.copy()
+    control = dop853.cases[case]
+    x = x0.copy()
     n_sub = int(round(PERIOD / H))
-    for k in range(int(round(TF / PERIOD))):
-        u = control(k)
-        dynamics.propagate(x, k * PERIOD, H, n_sub, u, p)
-        y = reference.solve_ref(y, k * PERIOD, (k + 1) * PERIOD, u, p)
+    n_periods = int(round(TF / PERIOD))
+    for k in range(n_periods):
+        dynamics.propagate(x, k * PERIOD, H, n_sub, control(k), p)
+    y = dop853("paper_tf600", case, n_periods, PERIOD)[-1]  # DOP853 period by period
     for off, name in ((FOLLOWER, "follower"), (LEADER, "leader")):
         pos = np.linalg.norm(x[off + S_B:off + S_B + 3] - y[off + S_B:off + S_B + 3])
         Ry = y[off + S_R:off + S_R + 9].reshape(3, 3)

@@ -252,21 +252,22 @@ def test_resume_in_a_new_process_needs_the_recorded_plugins_passed(tmp_path):
 
 
 @pytest.mark.slow
-def test_ray_tasks_import_the_plugins(fresh, tmp_path):
+@pytest.mark.xdist_group("ray")
+def test_ray_tasks_import_the_plugins(fresh, tmp_path, ray_cluster):
     """The Ray backend: every task imports the plugin (its folder on the workers'
-    PYTHONPATH); the rows equal the local backend's, and without the import the tasks say
-    why they fail. A Ray Tune sweep's trials import it too."""
-    pytest.importorskip("ray")
-    fresh.setenv("PYTHONPATH", os.pathsep.join([str(PLUGIN_DIR), os.environ.get("PYTHONPATH", "")]))
+    PYTHONPATH: the shared Ray's, conftest.ray_cluster); the rows equal the local
+    backend's, and without the import the tasks say why they fail. A Ray Tune sweep's
+    trials import it too. The run without the import goes first: the shared Ray's
+    workers stay up between runs, and one that has imported the plugin keeps it."""
     import_plugins([PLUGIN])
     campaign = Campaign(**CAMPAIGN)
     here = run_campaign(campaign, tmp_path / "here", progress=False, plots=False)
-    ray = run_campaign(campaign, tmp_path / "ray", backend="ray", workers=2, imports=[PLUGIN],
-                       progress=False, plots=False)
-    assert _table(ray) == _table(here)
     with pytest.raises(ValueError, match="in a campaign worker process"):  # not forwarded
         run_campaign(campaign, tmp_path / "bare", backend="ray", workers=2, progress=False,
                      plots=False)
+    ray = run_campaign(campaign, tmp_path / "ray", backend="ray", workers=2, imports=[PLUGIN],
+                       progress=False, plots=False)
+    assert _table(ray) == _table(here)
     pytest.importorskip("optuna")
     from prox_env.agents.tune import Sweep, run_sweep
     tuned = run_sweep(Sweep(**PD_SWEEP), tmp_path / "tune", backend="ray", imports=[PLUGIN])

@@ -20,33 +20,52 @@ CONTROLLER = dict(name="t_ctrl", kind="controller", policy="avftc", episodes=2, 
 
 
 @pytest.mark.slow  # a sweep, local and on Ray Tune
-def test_controller_sweep_local_and_ray(tmp_path):
+@pytest.mark.xdist_group("ray")
+def test_controller_sweep_local_and_ray(tmp_path, request):
     local = run_sweep(Sweep(**CONTROLLER), tmp_path / "local")
     assert len(local["trials"]) == 3 and (tmp_path / "local" / "study.db").is_file()
     best = load_scenario(local["files"]["best"])  # the best gains, as a scenario file
     assert best.controllers["avftc"]["rho"] == pytest.approx(local["best_params"]["controllers.avftc.rho"])
     from prox_env.agents.campaign import load_campaign
     assert load_campaign(tmp_path / "local" / "best_campaign.yaml").policies == ("avftc",)
-    pytest.importorskip("ray")
+    request.getfixturevalue("ray_cluster")  # the session's Ray (conftest), if ray is installed
     ray = run_sweep(Sweep(**CONTROLLER), tmp_path / "ray", backend="ray")
     assert len(ray["trials"]) == 3 and (tmp_path / "ray" / "ray" / "t_ctrl").is_dir()
     # the same sampler seed proposes the same gains: the same best, either way
     assert ray["best_params"] == pytest.approx(local["best_params"])
 
 
+#: The packaged residual config cut to the least that still trains, evaluates and writes a
+#: run (2 envs x 64 steps, a 32-unit net, one 60 s evaluation episode): the sweep's path
+#: (trials, the study, best.yaml that load_agent_config reads) is what the test checks,
+#: not what the agent learns. The packaged config's 16 envs x 256 steps and 10 evaluation
+#: episodes made it a 7-minute test.
+TINY_RESIDUAL = {"prox_env/ProxOpsResidual-v1": {
+    "n_timesteps": 128, "policy": "MlpPolicy", "n_envs": 2,
+    "normalize": {"norm_obs": True, "norm_reward": False},
+    "env_kwargs": {"control_period": 1.0, "tf": 60.0},
+    "policy_kwargs": "dict(net_arch=[32, 32])",
+    "learning_rate": 3.0e-4, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
+    "prox_env": {"algo": "ppo", "vec_env": "native", "eval_env_id": "prox_env/ProxOpsResidual-v1",
+                 "eval_episodes": 1, "eval_seed": 1000000, "torch_threads": 1,
+                 "seed": 7000000}}
+
+
 @pytest.mark.slow  # a sweep that trains
 def test_agent_sweep_writes_a_config_train_accepts(tmp_path):
     pytest.importorskip("stable_baselines3")
-    sweep = Sweep(name="t_agent", kind="agent", config="residual", n_timesteps=512, episodes=1,
-                  trials=3, space={"learning_rate": {"low": 1e-5, "high": 1e-3, "log": True},
+    base = tmp_path / "tiny_residual.yaml"
+    base.write_text(yaml.safe_dump(TINY_RESIDUAL))
+    sweep = Sweep(name="t_agent", kind="agent", config=str(base), n_timesteps=128, episodes=1,
+                  trials=2, space={"learning_rate": {"low": 1e-5, "high": 1e-3, "log": True},
                                    "n_epochs": {"low": 1, "high": 3, "int": True}},
                   objective={"maximize": "return_mean"})
-    result = run_sweep(sweep, tmp_path)
-    assert len(result["trials"]) == 3
+    result = run_sweep(sweep, tmp_path / "sweep")
+    assert len(result["trials"]) == 2
     from prox_env.agents.config import load_agent_config
     cfg = load_agent_config(result["files"]["best"])
     assert cfg.hyperparams["learning_rate"] == pytest.approx(result["best_params"]["learning_rate"])
-    assert json.loads((tmp_path / "best.json").read_text())["metric"] == "return_mean"
+    assert json.loads((tmp_path / "sweep" / "best.json").read_text())["metric"] == "return_mean"
 
 
 def test_packaged_sweeps_load_and_bad_ones_name_the_key(tmp_path):
