@@ -1,7 +1,7 @@
 """Baseline controllers: TSMC (Eq. 37), AVFTC (Eq. 53-55, 64) and trivial references.
 
 Every controller has ``reset()`` and ``__call__(snapshot) -> u_cmd`` (the
-interface of :mod:`prox_env.control`), so the simulation loop and the
+interface of :mod:`prox_env.task.control`), so the simulation loop and the
 environment's policy adaptor drive them all the same way.
 """
 

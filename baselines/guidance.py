@@ -10,7 +10,7 @@ filter of time constant ``action_filter_s``:
   ``capture_speed_mps``, or at the latest at t_f − ``capture_lead_s``): the residual law of
   ``ProxOpsResidual-v1``, u = sat(u_law) + ``action_scale`` · f · limits.
 
-Every hand-over rule and bound is a field of :class:`prox_env.env_setup.GuidanceOptions`.
+Every hand-over rule and bound is a field of :class:`prox_env.envs.env_setup.GuidanceOptions`.
 The base law (AVFTC by default) runs throughout, so its adaptive estimates evolve from
 t = 0 as in AVFTC's own flight, although its force is not applied before capture. The
 observation ("v1" with guidance, 31 entries) adds to the residual env's 25 the phase, the
@@ -40,7 +40,7 @@ def guidance_options(base_controller: str, options: dict[str, Any]) -> dict[str,
 
 
 class GuidanceProxOpsEnv(ProxOpsEnv):
-    """:class:`~prox_env.env.ProxOpsEnv` on the guidance action path (module docstring).
+    """:class:`~prox_env.envs.env.ProxOpsEnv` on the guidance action path (module docstring).
     Arguments: ``base_controller`` ("avftc" | "tsmc") and the env options (defaults
     :data:`GUIDANCE_DEFAULTS`)."""
 

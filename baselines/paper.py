@@ -4,7 +4,7 @@ D. Lee, G. Vukovich, H. Gui, *Adaptive variable-structure finite-time mode contr
 for spacecraft proximity operations with actuator saturation*, Advances in Space
 Research, 2017, doi:10.1016/j.asr.2017.02.029 (Section 5).
 
-Both tables are keyed by :data:`prox_env.scoring.METRIC_KEYS`, so a published row
+Both tables are keyed by :data:`prox_env.task.scoring.METRIC_KEYS`, so a published row
 and a ``Trajectory.metrics`` dict compare key by key. Values are as printed, with
 the paper's number of digits (e.g. ``vel_err_mps`` 0.002 has one significant digit,
 so a reproduced/published ratio on that row is only good to about ±25 %).

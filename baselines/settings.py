@@ -2,9 +2,9 @@
 
 The scenario file carries the values (``controllers.tsmc.*``, ``controllers.avftc.*``,
 ``controllers.gamma_schedule.*``); each controller owns its schema (a frozen gains
-dataclass of :mod:`prox_env.validation` sections, whose defaults are the paper's). A
+dataclass of :mod:`prox_env.scenario.validation` sections, whose defaults are the paper's). A
 missing section or key takes the controller's default; a bad one raises
-:class:`~prox_env.validation.ConfigError` naming ``controllers.<name>.<key>``.
+:class:`~prox_env.scenario.validation.ConfigError` naming ``controllers.<name>.<key>``.
 """
 
 from __future__ import annotations

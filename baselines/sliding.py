@@ -1,5 +1,5 @@
 """What both sliding-mode controllers share: the ranges of their gains, and the
-sliding variable (Eq. 35) and terminal gain (Eq. 37) of :mod:`prox_env.laws`."""
+sliding variable (Eq. 35) and terminal gain (Eq. 37) of :mod:`prox_env.task.laws`."""
 
 from __future__ import annotations
 

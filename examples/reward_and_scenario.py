@@ -1,7 +1,7 @@
 """Change the reward weights or a scenario field, and see what it does.
 
 Every env argument is a knob: ``reward_weights`` (the fields of
-``prox_env.scoring.RewardWeights``), ``scenario_overrides`` (any dotted path of the
+``prox_env.task.scoring.RewardWeights``), ``scenario_overrides`` (any dotted path of the
 scenario schema: ``prox-env scenario`` prints them all, commented), ``control_period``,
 ``randomization``, ... The same policy is flown on each variant from the same seed, so
 the differences are the knob's alone.

@@ -121,7 +121,7 @@ def test_spin_up_within_the_budget_of_the_fixed_step(conditions):
 @pytest.mark.slow
 def test_light_follower_spin_up_within_the_budget_of_dop853():
     """The worst case of tools/integrator_accuracy.py budget against the independent
-    reference (DOP853 at rtol 1e-12 on the paper-form derivative of prox_env.reference)."""
+    reference (DOP853 at rtol 1e-12 on the paper-form derivative of prox_env.physics.reference)."""
     pytest.importorskip("scipy")
     from prox_env.physics import reference
     s = scenario("budgeted")

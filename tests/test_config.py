@@ -1,5 +1,5 @@
 """Scenario configuration: files, defaults, round trip, overrides, validation (the
-scenario schema of prox_env.config, and the controllers' settings it carries, checked
+scenario schema of prox_env.scenario.config, and the controllers' settings it carries, checked
 by prox_env.baselines)."""
 
 from __future__ import annotations

@@ -130,7 +130,7 @@ def test_guidance_needs_a_base_law():
 
 def test_discounted_progress_shaping_against_the_potential():
     """r_progress = g_p Phi(s') - Phi(s), Phi computed independently from the env's state
-    (prox_env.relative + scoring.progress_potential)."""
+    (prox_env.physics.relative + scoring.progress_potential)."""
     gamma = 0.97
     rw = {"progress": 10.0, "progress_translation_gain": 3.0, "progress_discount": gamma}
     env = gym.make("prox_env/ProxOps-v0", reward_weights=rw)

@@ -2,7 +2,7 @@
 over a 600 s episode at the default 0.1 s step (the control held 1 s), the follower's
 position within 1 cm and its attitude within 1e-6 rad of a converged, independent
 reference: scipy's DOP853 at rtol 1e-12 on the paper-form literal derivative of
-prox_env.reference (body-frame velocity, R as 9 free entries), control period by control
+prox_env.physics.reference (body-frame velocity, R as 9 free entries), control period by control
 period. Measured (tools/integrator_accuracy.py cases): 7e-8 m / 1e-14 rad (zero control),
 2.7e-6 m / 2.4e-9 rad (full-torque spin-up to 0.9 rad/s), 3.9e-6 m / 2.4e-9 rad (full
 torque and force), 6e-8 m / 1e-12 rad (period-2 bang-bang); the scheme before (RK4 on

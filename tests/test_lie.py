@@ -1,4 +1,4 @@
-"""Property tests for prox_env.lie against independent truth.
+"""Property tests for prox_env.physics.lie against independent truth.
 
 Truth comes from scipy.linalg.expm / logm, numpy.cross, finite differences,
 conservation laws and (where installed) 100-digit mpmath; never from the module

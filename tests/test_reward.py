@@ -1,4 +1,4 @@
-"""The one per-step reward (prox_env.scoring): bounds, invariances, weights validation."""
+"""The one per-step reward (prox_env.task.scoring): bounds, invariances, weights validation."""
 
 import math
 

@@ -558,14 +558,14 @@ LONG_CAMPAIGN = campaign_text("long", "avftc", 0, episodes="episodes: 40",
 
 PY_PICKLE_SCENARIO = """
 import copy, pickle
-from prox_env.config import load_scenario
+from prox_env.scenario.config import load_scenario
 s = load_scenario("paper_tf600", {"controllers.avftc.rho": 20})
 assert pickle.loads(pickle.dumps(s)) == s and copy.deepcopy(s) == s
 """
 PY_PICKLE_VECTOR = """
 import copy, pickle
 import numpy as np
-from prox_env.vector_env import ProxOpsVectorEnv
+from prox_env.envs.vector_env import ProxOpsVectorEnv
 v = ProxOpsVectorEnv(3)
 v.reset(seed=1)
 a = np.full((3, 6), 0.3)
@@ -577,8 +577,8 @@ np.testing.assert_array_equal(o1, o2); np.testing.assert_array_equal(o1, o3)
 PY_PICKLE_ENV_FROM_SCENARIO = """
 import copy, pickle
 import numpy as np
-from prox_env.config import load_scenario
-from prox_env.env import ProxOpsEnv
+from prox_env.scenario.config import load_scenario
+from prox_env.envs.env import ProxOpsEnv
 env = ProxOpsEnv(scenario=load_scenario("paper_tf600"))
 env.reset(seed=2)
 env.step(np.zeros(6))
@@ -992,8 +992,8 @@ CASES = _cases()
 
 WARM_UP = """
 import gymnasium as gym, numpy as np, prox_env
-from prox_env.sim import simulate
-from prox_env.config import load_scenario
+from prox_env.task.sim import simulate
+from prox_env.scenario.config import load_scenario
 from prox_env.baselines import make_controller
 s = load_scenario("paper_tf600", {"integration.tf": 20.0,
                                   "controllers.gamma_schedule.mode": "fixed"})

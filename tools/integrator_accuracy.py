@@ -12,10 +12,10 @@ Usage (from the repository root; needs scipy)::
     python tools/integrator_accuracy.py budget [NAME..]  # every case at the budgeted step
                                                          # (integration.stepping: budgeted)
 
-The fast path (``prox_env.dynamics.propagate`` at h = 0.1 s, control held for one
+The fast path (``prox_env.physics.dynamics.propagate`` at h = 0.1 s, control held for one
 1 s control period = 10 steps) is compared with ``scipy.integrate.solve_ivp``
 (DOP853, rtol 1e-12) on the literal paper-form derivative
-``prox_env.reference.state_derivative_ref`` (state [R, b, Omega, nu_body]),
+``prox_env.physics.reference.state_derivative_ref`` (state [R, b, Omega, nu_body]),
 integrated control period by control period so that every step of u is
 resolved. Errors: follower / leader position |b_fast - b_ref| (m) and attitude
 angle of R_fast^T R_ref (rad).

@@ -1,10 +1,10 @@
 """``prox_env/ProxOps-v0`` and ``prox_env/ProxOpsPaper-v0`` (and their v1, v2): the
 Gymnasium environment and its manual (the class docstring).
 
-The env orchestrates the compiled kernel of :mod:`prox_env.kernel` (one call per
+The env orchestrates the compiled kernel of :mod:`prox_env.task.kernel` (one call per
 control step); it holds no physics of its own. Its arguments are the
-:class:`~prox_env.env_setup.EnvOptions` schema, shared with the vector env
-(:mod:`prox_env.vector_env`), which steps the same kernel on every row.
+:class:`~prox_env.envs.env_setup.EnvOptions` schema, shared with the vector env
+(:mod:`prox_env.envs.vector_env`), which steps the same kernel on every row.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     paper's 0.1 s, or (v2, `stepping="budgeted"`) at the step chosen for an error budget
     of 1 mm and 1e-6 rad over t_f (docs/model.md §3.3).
     Sliding-mode controllers (TSMC, AVFTC) fly the same physics through
-    :class:`prox_env.policy_adapter.ControllerPolicy`.
+    :class:`prox_env.envs.policy_adapter.ControllerPolicy`.
 
     Registered ids of this class:
 
@@ -82,13 +82,13 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     `Box(float32, (13,))`: what a model-free controller may know, the tracking error
     η̃ (Eq. 22), the relative twist ξ̃ (Eq. 24) and the time left. Each physical
     component x is compressed as y = sign(x)·log1p(min(|x|, c)/s) (see
-    :mod:`prox_env.observation`, whose `decode` inverts it), so the 500 m start and a
+    :mod:`prox_env.task.observation`, whose `decode` inverts it), so the 500 m start and a
     centimetre-level final error are both resolved.
 
 <<OBSERVATION_TABLE>>
 
     ## Rewards
-    Per control step of duration Δt (:mod:`prox_env.scoring`, the one reward):
+    Per control step of duration Δt (:mod:`prox_env.task.scoring`, the one reward):
 
     r = −(Δt/T)·[w_a c(‖a‖) + w_Θ c(‖Θ̃‖) + w_ν c(‖ν̃‖) + w_ω c(‖ω̃‖) + w_u ‖u/limits‖²/6]
         + [Φ(s_{k+1}) − Φ(s_k)] + r_terminal,
@@ -118,7 +118,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
     U[60°, 150°] about a uniformly random axis, Qω̃(0) + U[−2e-3, 2e-3] rad/s per axis,
     principal moments of J_nom × U[0.7, 1.3] each (rejection keeps the triangle
     inequality), m_nom × U[0.9, 1.1], disturbance phase U[0, 2000) s
-    (:mod:`prox_env.episode`). `reset(options=...)` pins any of `position`,
+    (:mod:`prox_env.task.episode`). `reset(options=...)` pins any of `position`,
     `velocity`, `attitude_angle_deg`, `attitude_axis`, `angular_velocity`,
     `inertia_factor`, `mass_factor`, `disturbance_phase`; an unknown key raises.
     On a randomised id an explicit `scenario_overrides` entry (`--set` on the command
@@ -301,12 +301,12 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
 
     @property
     def state(self) -> np.ndarray:
-        """A copy of the two-body state (36,) (layout of :mod:`prox_env.layout`)."""
+        """A copy of the two-body state (36,) (layout of :mod:`prox_env.physics.layout`)."""
         return self._x.copy()
 
     @property
     def params(self) -> np.ndarray:
-        """A copy of the episode's parameter vector (layout of :mod:`prox_env.layout`):
+        """A copy of the episode's parameter vector (layout of :mod:`prox_env.physics.layout`):
         constants, the leader and the follower's true inertia and mass."""
         return self._p.copy()
 
@@ -316,7 +316,7 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
         return None if self._status is None else STATUS_NAMES[self._status]
 
     def control_snapshot(self):
-        """The :class:`~prox_env.relative.ControlSnapshot` of the current state: the
+        """The :class:`~prox_env.physics.relative.ControlSnapshot` of the current state: the
         privileged state a controller (TSMC, AVFTC) reads, from the env's own state."""
         if self._status is None:
             raise RuntimeError("control_snapshot() before reset()")

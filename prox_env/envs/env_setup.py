@@ -1,12 +1,12 @@
 """What the single env and the vector env share: ONE options schema and what it gives.
 
 * :class:`EnvOptions` is the schema of every constructor argument of
-  :class:`~prox_env.env.ProxOpsEnv` and :class:`~prox_env.vector_env.ProxOpsVectorEnv`
+  :class:`~prox_env.envs.env.ProxOpsEnv` and :class:`~prox_env.envs.vector_env.ProxOpsVectorEnv`
   (besides render / vectorisation ones): adding an argument means adding a field here.
   Each field's ``#:`` comment is its documentation (the envs' manual table is generated
   from it).
 * :func:`make_setup` validates them into an :class:`EnvSetup`: the scenario as the env
-  runs it, and the kernel configuration vector of :mod:`prox_env.kernel`.
+  runs it, and the kernel configuration vector of :mod:`prox_env.task.kernel`.
 * The spaces, the action check and the ``info`` records of a step or a reset.
 
 Randomised episodes and scenario overrides: an explicit ``scenario_overrides`` entry for
@@ -20,7 +20,7 @@ Timing has one owner, the scenario (``integration.dt``, ``control_period``, ``tf
 the keywords ``control_period``, ``tf`` and ``dt`` are shorthands for the
 ``scenario_overrides`` entries ``integration.<name>`` (:data:`TIMING_KEYWORDS`), and
 None (their default) overrides nothing. Precedence, lowest first: the scenario (its
-file and ``base`` chain, or a :class:`~prox_env.config.Scenario` object), the keywords,
+file and ``base`` chain, or a :class:`~prox_env.scenario.config.Scenario` object), the keywords,
 ``scenario_overrides``. The registered ids set ``control_period=1.0``
 (``prox_env/__init__.py``); a bare ``ProxOpsEnv()`` flies the scenario's own period.
 """
@@ -97,7 +97,7 @@ class GuidanceOptions(Section):
 @dataclass(frozen=True)
 class EnvOptions(Section):
     """The constructor arguments of the proximity-operations envs (single and vector),
-    validated. Bad values raise :class:`~prox_env.validation.ConfigError` (a
+    validated. Bad values raise :class:`~prox_env.scenario.validation.ConfigError` (a
     ``ValueError``) naming the argument."""
 
     _PATH: ClassVar[str] = ""

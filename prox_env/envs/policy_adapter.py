@@ -1,21 +1,21 @@
-"""A controller of :mod:`prox_env.control` as a Stable-Baselines3 ``PolicyPredictor``.
+"""A controller of :mod:`prox_env.task.control` as a Stable-Baselines3 ``PolicyPredictor``.
 
     env = gym.make("prox_env/ProxOpsPaper-v0", control_period=0.1)
     policy = ControllerPolicy(make_controller("avftc", env.unwrapped.scenario), env)
     obs, _ = env.reset()
     action, _ = policy.predict(obs)            # what stable_baselines3 evaluate_policy calls
 
-The controller reads the privileged :class:`~prox_env.relative.ControlSnapshot` that
+The controller reads the privileged :class:`~prox_env.physics.relative.ControlSnapshot` that
 the env itself computes (``env.unwrapped.control_snapshot()``), never a copy of the
 physics; the observation passed to :meth:`ControllerPolicy.predict` only fixes the
 output's batch shape. The action is the commanded wrench as a fraction of the limits,
 ``u_cmd / limits`` in float64, not clipped: the env's actuator saturation (Eq. 44) is
-the only clamp. Then an env step does exactly what :func:`prox_env.sim.simulate` does
+the only clamp. Then an env step does exactly what :func:`prox_env.task.sim.simulate` does
 between two snapshots, so a controller scores the same through either path (up to
 the rounding of ``(u / limits) * limits``, ~1 ulp of the command).
 
-A non-finite command raises ``ValueError`` (via :func:`prox_env.control.check_wrench`).
-:class:`~prox_env.control.ControllerDiverged` raised by the controller propagates to
+A non-finite command raises ``ValueError`` (via :func:`prox_env.task.control.check_wrench`).
+:class:`~prox_env.task.control.ControllerDiverged` raised by the controller propagates to
 the caller (an evaluation harness records it as status ``"controller_diverged"``):
 the env itself never sees it.
 """
@@ -30,7 +30,7 @@ from ..task.control import Controller, check_wrench
 
 
 def _unwrap_env(env):
-    """The :class:`~prox_env.env.ProxOpsEnv` behind ``env`` (a gym wrapper stack, or an
+    """The :class:`~prox_env.envs.env.ProxOpsEnv` behind ``env`` (a gym wrapper stack, or an
     SB3 ``DummyVecEnv`` with one env)."""
     envs = getattr(env, "envs", None)  # SB3 DummyVecEnv / gymnasium SyncVectorEnv
     if envs is not None:

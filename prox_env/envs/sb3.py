@@ -1,6 +1,6 @@
 """Stable-Baselines3 on the native vector env: :class:`SB3VecEnv`.
 
-    from prox_env.sb3 import make_sb3_vec_env
+    from prox_env.envs.sb3 import make_sb3_vec_env
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
     venv = VecMonitor(make_sb3_vec_env("prox_env/ProxOps-v0", num_envs=16, seed=0))
@@ -52,7 +52,7 @@ def unbatch_info(infos: dict[str, Any], i: int) -> dict[str, Any]:
 
 
 class SB3VecEnv(VecEnv):
-    """A :class:`~prox_env.vector_env.ProxOpsVectorEnv` (SAME_STEP autoreset) as an SB3
+    """A :class:`~prox_env.envs.vector_env.ProxOpsVectorEnv` (SAME_STEP autoreset) as an SB3
     ``VecEnv``. Attribute access (``get_attr`` / ``set_attr`` / ``env_method``) goes to
     the vector env itself, the same for every index: its rows have no separate objects."""
 

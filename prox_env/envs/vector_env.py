@@ -4,10 +4,10 @@
     envs = gym.make_vec("prox_env/ProxOps-v0", num_envs=8,
                         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
 
-Row i is exactly a :class:`~prox_env.env.ProxOpsEnv` with the same constructor
-arguments (the one :class:`~prox_env.env_setup.EnvOptions` schema): the batch kernels of
-:mod:`prox_env.kernel` run the env's own :func:`~prox_env.kernel.transition` on every row (RK4, relative state, observation,
-reward terms), and resets draw through the same :func:`prox_env.episode.sample_episode`
+Row i is exactly a :class:`~prox_env.envs.env.ProxOpsEnv` with the same constructor
+arguments (the one :class:`~prox_env.envs.env_setup.EnvOptions` schema): the batch kernels of
+:mod:`prox_env.task.kernel` run the env's own :func:`~prox_env.task.kernel.transition` on every row (RK4, relative state, observation,
+reward terms), and resets draw through the same :func:`prox_env.task.episode.sample_episode`
 with one ``np_random`` per row; ``reset(seed=s)`` seeds row i with s + i, as
 :class:`gymnasium.vector.SyncVectorEnv` does. Observations, rewards, flags and the
 ``infos`` (Gymnasium's vector convention: each key an array over rows plus a ``_key``
@@ -19,7 +19,7 @@ rows that end or reset).
 Autoreset modes (``autoreset_mode``): NEXT_STEP (default; a finished row is reset by
 the next ``step``, whose action for it is ignored, with reward 0), SAME_STEP (reset
 within the finishing step; its last observation / info go to ``final_obs`` /
-``final_info``; what Stable-Baselines3 expects, see :mod:`prox_env.sb3`) and
+``final_info``; what Stable-Baselines3 expects, see :mod:`prox_env.envs.sb3`) and
 DISABLED (call ``reset(options={"reset_mask": mask})``).
 
 ``parallel`` picks the compiled loop over rows: numba ``prange`` threads (default) or a
@@ -82,9 +82,9 @@ def _masked(values: np.ndarray, mask: np.ndarray, every: bool) -> np.ndarray:
 
 
 class ProxOpsVectorEnv(VectorEnv):
-    """N :class:`~prox_env.env.ProxOpsEnv` episodes in lockstep, stepped by one compiled
+    """N :class:`~prox_env.envs.env.ProxOpsEnv` episodes in lockstep, stepped by one compiled
     call. Constructor arguments: ``num_envs``, the env options of ``ProxOpsEnv``
-    (:class:`~prox_env.env_setup.EnvOptions`, same defaults; ``render_mode`` must be
+    (:class:`~prox_env.envs.env_setup.EnvOptions`, same defaults; ``render_mode`` must be
     None), ``autoreset_mode`` and ``parallel`` (see module)."""
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -171,7 +171,7 @@ class ProxOpsVectorEnv(VectorEnv):
         return tuple(self._seeds)
 
     def control_snapshot(self, i: int):
-        """The :class:`~prox_env.relative.ControlSnapshot` of row i."""
+        """The :class:`~prox_env.physics.relative.ControlSnapshot` of row i."""
         return control_snapshot(self._xs[i], float(self._outs[i, O_T]), self._ps[i],
                                 self.setup.p_f)
 
@@ -206,7 +206,7 @@ class ProxOpsVectorEnv(VectorEnv):
         """Reset every row (or the rows of ``options["reset_mask"]``); ``seed``: None,
         an int s (row i gets s + i) or one seed per row (each None or an integer >= 0).
         Other ``options`` pin episode values on every reset row (see
-        :mod:`prox_env.episode`); autoresets, like ``SyncVectorEnv``'s, draw without them.
+        :mod:`prox_env.task.episode`); autoresets, like ``SyncVectorEnv``'s, draw without them.
         Everything is checked, and every row's next episode drawn, before any row
         changes: a bad seed or option leaves the env as it was."""
         n = self.num_envs

@@ -36,10 +36,10 @@ control held 1 s, against DOP853 at rtol 1e-12): follower within 4e-6 m and
 2.4e-9 rad under full torque and force (the former RK4 on the body velocity: 1.1 m
 and 5e-5 rad); fourth order in h.
 
-All kernels work on the flat state / parameter vectors of :mod:`prox_env.layout`
+All kernels work on the flat state / parameter vectors of :mod:`prox_env.physics.layout`
 and allocate nothing in the inner loop (gravity and disturbance return tuples),
 so one step of the two-body system costs about a microsecond.
-:mod:`prox_env.reference` is the plain-numpy oracle these kernels are tested
+:mod:`prox_env.physics.reference` is the plain-numpy oracle these kernels are tested
 against.
 """
 

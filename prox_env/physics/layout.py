@@ -31,8 +31,8 @@ State vector (``STATE_SIZE = 36``), one 18-block per body, leader first::
 The twist of each body is ``xi = [Omega; nu]`` with the body-frame velocity
 ``nu = R^T v``: angular part first, as in the paper (docs/model.md §1). The state holds the
 ECI velocity rather than nu so that the integrator does not have to follow a
-~km/s vector rotating with the body (:mod:`prox_env.dynamics`); read the twist with
-:func:`prox_env.relative.body_pose`.
+~km/s vector rotating with the body (:mod:`prox_env.physics.dynamics`); read the twist with
+:func:`prox_env.physics.relative.body_pose`.
 
 Parameter vector (``PARAM_SIZE``): see the ``P_*`` offsets below.
 """

@@ -2,10 +2,10 @@
 
 A second, deliberately literal implementation of docs/model.md §3 written with 3x3
 matrices and ``np.cross`` straight from the equations, sharing nothing with the
-compiled kernels of :mod:`prox_env.dynamics` except the array layouts.
+compiled kernels of :mod:`prox_env.physics.dynamics` except the array layouts.
 
 * :func:`state_derivative_ref` is the paper's formulation, on the **paper form**
-  of the state: the layout of :mod:`prox_env.layout` with the BODY-frame velocity
+  of the state: the layout of :mod:`prox_env.physics.layout` with the BODY-frame velocity
   ``nu`` in the velocity slot (``S_NU``) instead of the ECI velocity ``v = R nu``
   (:func:`to_paper_form`, :func:`from_paper_form` convert).
 * :func:`solve_ref` integrates it with scipy's DOP853 at tight tolerances: the
@@ -210,7 +210,7 @@ def rkmk4_step_ref(x, t, h, u, params):
 
 
 def substeps_ref(x, h):
-    """Sub-steps of one step of h: the rule of :func:`prox_env.dynamics.substeps`
+    """Sub-steps of one step of h: the rule of :func:`prox_env.physics.dynamics.substeps`
     (the scheme's two constants are shared, the arithmetic is not)."""
     w = max(np.linalg.norm(x[off + S_OMEGA:off + S_OMEGA + 3]) for off in BODIES)
     turn = w * abs(h)

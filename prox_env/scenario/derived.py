@@ -1,9 +1,9 @@
-"""From a :class:`~prox_env.config.Scenario` to the arrays the kernels integrate:
+"""From a :class:`~prox_env.scenario.config.Scenario` to the arrays the kernels integrate:
 the parameter vector and the initial two-body state (docs/model.md §6, Tables 1-2).
 
 Each derived quantity is computed here once: Q(0) (:func:`relative_attitude`), the
 leader's automatic initial rate Ω⁰(0) [D8] (:func:`leader_initial_rate`), the leader's
-initial orbit state. :func:`prox_env.episode.episode_arrays` is the one path from an
+initial orbit state. :func:`prox_env.task.episode.episode_arrays` is the one path from an
 episode's conditions to these arrays (the paper run, the envs and the bench use it).
 """
 
@@ -25,7 +25,7 @@ def pack_params(scenario: Scenario, *, follower_inertia, follower_mass,
     """Parameter vector (:data:`~prox_env.physics.layout.PARAM_LAYOUT`) for ``scenario``:
     constants, switches and the leader from the scenario; the follower's TRUE inertia
     (3, 3) and mass (the plant, [D3]) and the disturbance phase (s) as given (an episode's conditions,
-    :func:`prox_env.episode.episode_arrays`)."""
+    :func:`prox_env.task.episode.episode_arrays`)."""
     c = scenario.constants
     J0 = np.asarray(scenario.leader.inertia, dtype=float)
     J1 = np.asarray(follower_inertia, dtype=float)

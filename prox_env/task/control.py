@@ -1,7 +1,7 @@
 """The controller interface shared by every policy that flies the follower.
 
 A controller is any object with ``reset()`` and ``__call__(snapshot) -> u_cmd``:
-it reads the :class:`~prox_env.relative.ControlSnapshot` of the current control
+it reads the :class:`~prox_env.physics.relative.ControlSnapshot` of the current control
 step and returns the commanded wrench ``[tau; phi]`` (6,) in N m and N, before
 saturation. It may expose ``diagnostics() -> dict[str, float]`` (e.g. adaptive
 estimates) which the simulation records at every control step.

@@ -33,7 +33,7 @@ disturbance phase            U[0, 2000) s: the follower feels d(t + phase)
 The draws happen in the order of this table, and ALL of them happen even when
 ``options`` pins some values, so pinning one quantity never changes the others.
 Without ranges (``ranges=None``, the paper env) nothing is drawn and every unpinned
-value is the scenario's: :func:`paper_conditions`, which :func:`prox_env.sim.simulate`
+value is the scenario's: :func:`paper_conditions`, which :func:`prox_env.task.sim.simulate`
 flies too. :func:`episode_arrays` is the one path from conditions to the kernels'
 arrays.
 
@@ -127,7 +127,7 @@ class EpisodeConditions:
     disturbance_phase: float  # s
 
     def attitude(self) -> np.ndarray:
-        """Q(0) (3, 3) (:func:`prox_env.model.relative_attitude`)."""
+        """Q(0) (3, 3) (:func:`prox_env.scenario.derived.relative_attitude`)."""
         return relative_attitude(self.attitude_angle_deg, self.attitude_axis)
 
     def follower_inertia(self, scenario: Scenario) -> np.ndarray:
@@ -152,7 +152,7 @@ def scaled_inertia(J_nom: np.ndarray, f: np.ndarray) -> np.ndarray:
 
 def inertia_is_physical(J: np.ndarray) -> bool:
     """Symmetric positive definite with principal moments obeying the triangle
-    inequality: :func:`prox_env.validation.inertia_violation`, the scenario's check."""
+    inequality: :func:`prox_env.scenario.validation.inertia_violation`, the scenario's check."""
     return inertia_violation(J) is None
 
 
@@ -250,7 +250,7 @@ def sample_episode(rng: np.random.Generator, scenario: Scenario,
 
 def episode_arrays(scenario: Scenario, conditions: EpisodeConditions | None = None):
     """(x0 (36,), params (PARAM_SIZE,)): the initial two-body state and the parameter vector of
-    :mod:`prox_env.layout` for an episode with ``conditions`` (default: the scenario's
+    :mod:`prox_env.physics.layout` for an episode with ``conditions`` (default: the scenario's
     own, :func:`paper_conditions`)."""
     if conditions is None:
         conditions = paper_conditions(scenario)

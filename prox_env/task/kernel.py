@@ -1,14 +1,14 @@
 """The compiled transition of one control step, its record layouts and status codes.
 
 One control step is ONE compiled call, :func:`transition`, that does what
-:func:`prox_env.sim.simulate` does between two snapshots (saturate, RK4 with the
+:func:`prox_env.task.sim.simulate` does between two snapshots (saturate, RK4 with the
 wrench held) and then the relative state, the tracking errors, the effort, the reward
 terms and the observation, writing a small flat float64 record (``O_*`` offsets) that
 the envs unpack into ``info``. The single env calls :func:`transition` on its state;
 the vector env calls :func:`transition_batch_parallel` / :func:`transition_batch_serial`,
 which run the very same :func:`transition` on every row. The kernel reads its settings
 from one configuration vector (``C_*`` offsets, built by
-:func:`prox_env.env_setup.make_setup`) and keeps per-episode sums in an accumulator
+:func:`prox_env.envs.env_setup.make_setup`) and keeps per-episode sums in an accumulator
 (``A_*``).
 """
 
@@ -42,7 +42,7 @@ STATUS_COLLISION = 2  # terminated: follower inside the keep-out sphere
 STATUS_OUT_OF_RANGE = 3  # terminated: follower beyond max_range
 STATUS_NON_FINITE = 4  # terminated: the state is no longer finite
 # terminated: the state left the range where the truth model is valid
-# (:func:`prox_env.dynamics.state_health`), code 4 + the health code:
+# (:func:`prox_env.physics.dynamics.state_health`), code 4 + the health code:
 STATUS_NOT_ORTHONORMAL = 4 + HEALTH_NOT_ORTHONORMAL  # an attitude matrix left SO(3)
 STATUS_UNBOUND_ORBIT = 4 + HEALTH_UNBOUND_ORBIT  # a body's orbital energy is >= 0 (escaping)
 STATUS_RATE_BEYOND_VALIDATED = 4 + HEALTH_RATE  # a body spins faster than validated
@@ -288,7 +288,7 @@ def hold_segment(x, t0, h, n_steps, u, p, cfg, min_sq, work):
     the step (:func:`_hermite_separation_sq`; budgeted stepping). Inside
     ``C_KEEP_OUT`` (collision), beyond ``C_MAX_RANGE`` or NaN ends the segment at that
     grid point (an interior point: the step is integrated again from its start to
-    there). Each step is :func:`~prox_env.dynamics.truth_step`, sub-stepped above
+    there). Each step is :func:`~prox_env.physics.dynamics.truth_step`, sub-stepped above
     ``cfg[C_MAX_ROTATION]`` per sub-step. ``min_sq``: the running minimum of ||X||^2;
     ``work``: (>= WORK_ROWS + 1, STATE_SIZE) scratch (row WORK_ROWS: the saved state).
 
@@ -335,15 +335,15 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     (``C_LAW``; none: zero): u_cmd = u_law + scale f limits. On the guidance path
     (``C_GUIDANCE``) before capture (``A_PHASE`` 0) the force is f limits alone and the
     torque u_law + ``C_APPROACH_TORQUE_SCALE`` f limits. Then the arithmetic of
-    :func:`prox_env.sim.simulate`: u = sat(u_cmd) (Eq. 44), its force through the
+    :func:`prox_env.task.sim.simulate`: u = sat(u_cmd) (Eq. 44), its force through the
     safety filter where ``C_SAFETY_ON`` (:func:`prox_env.task.safety.filter_force`,
     its state and counts in ``acc``), then one constant-wrench segment
     (:func:`hold_segment`): steps of h from t_k = k * period with u held, step
-    j starting at t_k + j h (as :func:`prox_env.dynamics.propagate`), the separation
+    j starting at t_k + j h (as :func:`prox_env.physics.dynamics.propagate`), the separation
     ||X|| checked on the grid of h / ``C_N_CHECK``: inside ``keep_out`` (collision),
     beyond ``max_range``, or NaN ends the episode there (the step is cut short); at the
     end of the period the state's
-    validity (:func:`prox_env.dynamics.state_health`). Then the relative state
+    validity (:func:`prox_env.physics.dynamics.state_health`). Then the relative state
     (Eq. 22, 24), the tracking errors, the effort increments (added to ``acc``
     (``A_*`` offsets)), the reward terms, the observation (into ``obs``; left untouched
     if the state is not finite) and the base law's next command.

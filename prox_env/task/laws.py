@@ -3,7 +3,7 @@
 
 Two callers use them: the readable controllers of :mod:`prox_env.baselines` (a Python
 object per controller: gains, schedule, adaptive estimates, diagnostics), and the
-compiled step of :mod:`prox_env.kernel`, which runs a law for every row of the vector
+compiled step of :mod:`prox_env.task.kernel`, which runs a law for every row of the vector
 env in the same call as the dynamics (the fast path of campaigns, and the base law of
 the residual env). For the kernel a law is a code (``LAW_*``), a flat parameter vector
 (``AV_*`` / ``TS_*`` offsets, packed by the baselines from their gains) and a state
@@ -241,7 +241,7 @@ def avftc_law(eta, xi_rel, est, gamma, p, l, r, rho, rho1, rho2, epsilon, bounda
 @njit(cache=True)
 def inverse_adjoint_apply(Q, X, zeta):
     """Ad_{h^-1} zeta for h = [[Q, X], [0, 1]]: [Q^T z_w; Q^T (z_v + z_w x X)], the
-    product of :func:`prox_env.relative.inverse_relative_adjoint` with a vector."""
+    product of :func:`prox_env.physics.relative.inverse_relative_adjoint` with a vector."""
     out = np.empty(6)
     w = zeta[:3]
     c = np.cross(w, X)
@@ -314,7 +314,7 @@ def avftc_step(eta, xi_rel, params, state, u_out):
 @njit(cache=True)
 def tsmc_step(x, t, eta, xi_rel, params, p, u_out):
     """TSMC's command into ``u_out`` (6,) from the two-body state ``x`` at time t (the
-    snapshot quantities of :func:`prox_env.relative.control_snapshot`)."""
+    snapshot quantities of :func:`prox_env.physics.relative.control_snapshot`)."""
     Q, X = relative_pose(x)
     R = x[FOLLOWER + S_R:FOLLOWER + S_R + 9].copy().reshape(3, 3)
     b = x[FOLLOWER + S_B:FOLLOWER + S_B + 3].copy()

@@ -379,7 +379,7 @@ def is_success(pos_err_m, att_err_deg):
 
 def episode_return(eta, xi_rel, u_applied, limits, control_period,
                    weights: RewardWeights | None = None) -> float:
-    """The env's return of a recorded run (e.g. :class:`~prox_env.sim.Trajectory`
+    """The env's return of a recorded run (e.g. :class:`~prox_env.task.sim.Trajectory`
     ``eta``, ``xi_rel``, ``u_applied``, n rows at the control steps, n - 1 applied):
     step k earns the reward of the errors at t_{k+1} and ``u_applied[k]``, plus the
     progress term g_p Phi(s_{k+1}) - Phi(s_k). No terminal term (a recorded run reaches t_f).
