@@ -119,15 +119,24 @@ def test_torque_free_rigid_body_conserves_energy_and_angular_momentum():
                               FOLLOWER + S_OMEGA:FOLLOWER + S_OMEGA + 3]) > 1e-3
 
 
-@pytest.mark.slow  # a long reproduction (600 s in plain numpy)
-def test_fast_path_matches_numpy_reference_over_600s():
+#: Span of the implementation check (s): one period of the disturbance's slow harmonic
+#: (200 s, so both harmonics go through every phase) at the scenario's step. The check is
+#: of the implementation (the same scheme as the literal numpy one, term by term), which a
+#: wrong term fails within the first steps; the scheme's accumulated error over a whole
+#: episode is the DOP853 tests' (test_integrator_accuracy). It was 600 s (~80 s loaded).
+IMPLEMENTATION_SPAN_S = 200.0
+
+
+@pytest.mark.slow  # a long reproduction (200 s in plain numpy)
+def test_fast_path_matches_numpy_reference_over_a_disturbance_period():
     scenario = load_scenario("paper_tf600")
     p = episode_arrays(scenario)[1]
     x_fast = episode_arrays(scenario)[0]
     x_ref = x_fast.copy()
     u = np.array([0.004, -0.003, 0.002, 1.5, -2.0, 0.7])
-    n, h = scenario.integration.n_steps, scenario.integration.dt
-    assert n * h == pytest.approx(600.0)
+    h = scenario.integration.dt
+    n = int(round(IMPLEMENTATION_SPAN_S / h))
+    assert scenario.disturbance.period_slow_s == IMPLEMENTATION_SPAN_S
     dynamics.propagate(x_fast, 0.0, h, n, u, p)
     x_ref = reference.propagate_ref(x_ref, 0.0, h, n, u, p)
     scale = np.maximum(np.abs(x_ref), 1e-3)
