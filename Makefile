@@ -21,13 +21,19 @@ venv: $(VENV)/.installed
 run: venv
 	$(VENV)/bin/prox-env reproduce --out results --force
 
+# pytest-xdist: TEST_WORKERS processes (the 2 cores CI has; TEST_WORKERS=0 runs in this
+# process alone); --dist loadgroup keeps each xdist_group (the Ray tests, which share one
+# Ray; the DOP853 tests, which share their references) on one worker
+TEST_WORKERS ?= 2
+XDIST := -n $(TEST_WORKERS) --dist loadgroup
+
 test: venv
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/python -m pytest -q $(XDIST)
 
 # the fast tier: physics, env, baselines and CLI-validation tests; what is marked slow
 # (trainings, campaigns, sweeps, examples, the docs' code, long reproductions) is skipped
 test-fast: venv
-	$(VENV)/bin/python -m pytest -q -m "not slow"
+	$(VENV)/bin/python -m pytest -q -m "not slow" $(XDIST)
 
 bench: venv
 	$(VENV)/bin/prox-env bench

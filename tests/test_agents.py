@@ -79,12 +79,14 @@ def test_resume_from_a_run(trained, tmp_path):
     assert model.num_timesteps >= 2 * cfg.n_timesteps - cfg.n_envs * 64
 
 
-@pytest.mark.slow  # a long reproduction (the paper runs twice)
+@pytest.mark.slow  # a long reproduction (the paper's AVFTC 600 s run, twice)
 def test_evaluator_matches_the_reproduction_for_avftc():
-    from prox_env.baselines.reproduce import run_paper_cases
+    from prox_env.baselines.reproduce import RUNS, run_paper_cases
     summaries, _ = evaluate(["avftc"], env_id="prox_env/ProxOpsPaper-v0", episodes=1,
                             env_kwargs={"control_period": 0.1})
-    records, _, _ = run_paper_cases(progress=False)
+    # the reproduction's own path for the one run compared (not the other five)
+    records, _, _ = run_paper_cases(progress=False,
+                                    runs=[r for r in RUNS if r.run == "avftc_tf600"])
     rec = next(r for r in records if r["run"] == "avftc_tf600")
     for key in METRIC_KEYS:
         assert summaries["avftc"][key] == pytest.approx(rec["metrics"][key], rel=1e-12), key

@@ -174,6 +174,7 @@ def assert_close_to_converged(x_fast, x_ref, pos_tol=1e-2, att_tol=1e-6):
 
 
 @pytest.mark.slow  # a long reproduction (600 s against a converged run)
+@pytest.mark.xdist_group("dop853")  # one worker solves the shared references (conftest)
 def test_full_torque_and_force_600s_matches_converged_solution(dop853):
     """The scheme's ERROR (not its implementation): full torque spins the follower up
     to ~0.9 rad/s in 600 s, here in one 6000-step call; position within 1 cm and attitude
@@ -191,6 +192,7 @@ def test_full_torque_and_force_600s_matches_converged_solution(dop853):
     assert_close_to_converged(x, dop853("paper_tf600", "full torque + full force", 600)[-1])
 
 
+@pytest.mark.xdist_group("dop853")
 def test_bang_bang_control_matches_converged_solution(dop853):
     """Period-2 bang-bang on every channel (1 s control periods) over 120 s (its DOP853
     reference: the first 120 periods of test_integrator_accuracy's, solved once)."""

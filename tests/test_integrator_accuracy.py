@@ -45,6 +45,7 @@ def paper():
 
 
 @pytest.mark.parametrize("case", CASES)
+@pytest.mark.xdist_group("dop853")  # one worker solves the shared references (conftest)
 def test_600_s_within_1_cm_and_1e_6_rad_of_dop853(paper, case, dop853):
     x0, p = paper
     control = dop853.cases[case]
