@@ -184,6 +184,13 @@ def cmd_compare(args) -> int:
 def cmd_robustness(args) -> int:
     """``prox-env robustness``: every policy on held-out variants of the randomised task."""
     from prox_env.agents.evaluate import robustness, robustness_table, write_results
+    from prox_env.agents.evaluate import ROBUSTNESS_VARIANTS  # checked before any output
+    unknown = [v for v in args.variant or () if v not in ROBUSTNESS_VARIANTS]
+    if unknown:
+        raise ValueError(f"--variant {unknown[0]!r} is not a robustness variant; allowed: "
+                         + ", ".join(repr(v) for v in ROBUSTNESS_VARIANTS))
+    variants = ({name: ROBUSTNESS_VARIANTS[name] for name in args.variant} if args.variant
+                else None)
     from prox_env.baselines.report import prepare_output_dir
     _check_seeds(args)
     _trust(args)
@@ -192,8 +199,8 @@ def cmd_robustness(args) -> int:
                              default=args.out is None, command="robustness",
                              known=REPORT_OUTPUTS)
     results = robustness(tuple(args.policy) if args.policy else None, episodes=args.episodes,
-                         seed=args.seed,
-                         yardstick=yardstick_choice(args, "robustness", say=False))
+                          seed=args.seed, variants=variants,
+                          yardstick=yardstick_choice(args, "robustness", say=False))
     say_yardstick_missing(args, "robustness")
     write_results(out, results)
     table = robustness_table(results)
@@ -385,12 +392,16 @@ def add_subcommands(add) -> None:
 
     rob = add("robustness", help="every policy on variants of the randomised task "
                                   "(disturbance x3, inertia outside the training range, "
-                                  "control periods, weaker actuators)")
+                                   "control periods, weaker actuators, navigation errors x1 "
+                                   "and x3, on-off thrusters)")
     rob.add_argument("--episodes", type=episodes_int, default=100)
     rob.add_argument("--seed", type=seed_int, default=100_000,
                      help="first held-out seed (default 100000: disjoint from training, "
                           "selection and the leaderboard)")
     rob.add_argument("--policy", action="append", help="policies (default: the leaderboard)")
+    rob.add_argument("--variant", action="append",
+                     help="a variant by name, e.g. 'navigation x1' (repeatable; default: all of "
+                          "them, prox_env.agents.evaluate.ROBUSTNESS_VARIANTS)")
     rob.add_argument("--out", type=path_text,
                      help=f"output folder (default {DEFAULT_ROBUSTNESS_OUT})")
     rob.add_argument("--force", action="store_true", help=force_help)

@@ -19,16 +19,20 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..physics.actuators import saturate_into
+from ..physics.actuators import (ACTUATOR_ON_OFF, _nth_smallest, pulse_effort,
+                                 pulse_widths_into, pulse_wrench, pulsed_interval,
+                                 saturate_into)
 from ..physics.dynamics import (HEALTH_NOT_ORTHONORMAL, HEALTH_RATE, HEALTH_UNBOUND_ORBIT,
                                 WORK_ROWS, state_health, truth_step)
-from ..physics.layout import (BODY_LAYOUT, FOLLOWER, LEADER, P_FOLLOWER_M, PARAM_LAYOUT,
-                              PARAM_SIZE, S_B, S_OMEGA, S_V, STATE_LAYOUT, STATE_SIZE, Layout)
+from ..physics.layout import (BODY_LAYOUT, FOLLOWER, LEADER, P_FOLLOWER_M, P_NAV_KEY,
+                              PARAM_LAYOUT, PARAM_SIZE, S_B, S_OMEGA, S_V, STATE_LAYOUT,
+                              STATE_SIZE, Layout)
 from .laws import (AVFTC_LAYOUT, AVFTC_STATE_LAYOUT, LAW_DIVERGED, LAW_LAYOUT, LAW_PARAMS_SIZE,
                    LAW_STATE0, LAW_STATE_SIZE, TSMC_LAYOUT, law_command)
 from .observation import (OBS_ACTION_CLIP, OBS_LEADER_RATE_SCALE_RADPS, OBS_SIZE,
                           OBS_TIME_SCALE_S, encode_into)
-from ..physics.relative import RELATIVE_WORK_SIZE, relative_state_into
+from ..physics.relative import RELATIVE_WORK_SIZE, control_snapshot, relative_state_into
+from .navigation import NAV_CHANNELS, measured_state, navigation_update
 from .safety import (FILTER_CHANGED, FILTER_RELAXED, FILTER_UNCERTIFIED, FS_LAYOUT, FS_SIZE,
                      SF_LAYOUT, SF_SIZE, filter_force)
 from .scoring import (METRIC_KEYS, REWARD_TERM_KEYS, RW_LAYOUT, RW_PROGRESS_DISCOUNT, RW_SIZE,
@@ -88,6 +92,20 @@ C_CAPTURE_LEAD = CFG_LAYOUT.add("capture_lead", 1, "... or at the latest once t 
                                 "(s)")
 C_APPROACH_TORQUE_SCALE = CFG_LAYOUT.add("approach_torque_scale", 1, "torque residual's "
                                          "authority during the approach")
+# relative-navigation errors (scenario section ``navigation``, prox_env.task.navigation)
+C_NAV_ON = CFG_LAYOUT.add("nav_on", 1, "1: the policies read the measured state "
+                          "(navigation errors), 0: the truth")
+C_NAV_WHITE = CFG_LAYOUT.add("nav_white", 12, "white-noise std of each measured channel "
+                             "[Theta; X; omega; nu] (rad, m, rad/s, m/s), scaled")
+C_NAV_BIAS = CFG_LAYOUT.add("nav_bias", 12, "stationary std of each channel's Gauss-Markov "
+                            "bias, scaled")
+C_NAV_PHI = CFG_LAYOUT.add("nav_phi", 1, "exp(-control period / correlation time) of the "
+                           "biases")
+# on-off thrusters (scenario actuators.mode, prox_env.physics.actuators)
+C_ACTUATOR_MODE = CFG_LAYOUT.add("actuator_mode", 1, "actuators.ACTUATOR_CONTINUOUS (0) or "
+                                 "ACTUATOR_ON_OFF (1): pulse-width modulated thrusters")
+C_MIN_IMPULSE_BIT = CFG_LAYOUT.add("min_impulse_bit", 1, "on_off: smallest pulse fired (N s)")
+C_PULSE_QUANTUM = CFG_LAYOUT.add("pulse_quantum", 1, "on_off: on-time resolution (s; 0 exact)")
 C_N_CHECK = CFG_LAYOUT.add("n_check", 1, "separation checks per step of C_DT (1: after each; "
                            "more: on the grid of the step's Hermite interpolant)")
 C_MAX_ROTATION = CFG_LAYOUT.add("max_rotation", 1, "rad, rotation per RKMK4 sub-step before "
@@ -107,7 +125,8 @@ RECORD_LAYOUT = Layout("transition record", "O_", "what transition() reports of 
                        "(start_record: of a reset); the envs' infos are read from it")
 O_U_CMD = RECORD_LAYOUT.add("u_cmd", 6, "commanded wrench, u_law + action * scale * limits "
                             "(N m, N)", key="u_cmd", tag="step")
-O_U_APPLIED = RECORD_LAYOUT.add("u_applied", 6, "saturated wrench actually applied (Eq. 44)",
+O_U_APPLIED = RECORD_LAYOUT.add("u_applied", 6, "saturated wrench actually applied (Eq. 44; "
+                                "on_off: the thrusters' mean force over the step)",
                                 key="u_applied", tag="step")
 O_T = RECORD_LAYOUT.add("t", 1, "time at the end of the step (s)", key="t", tag="every")
 O_POS_ERR = RECORD_LAYOUT.add("pos_err", 1, "||a|| (m)", key="pos_err_m", tag="every")
@@ -163,6 +182,9 @@ A_LAW_STATE = ACC_LAYOUT.add("law_state", LAW_STATE_SIZE, "the base law's state 
                              "estimates)")
 A_PHASE = ACC_LAYOUT.add("phase", 1, "guidance phase of the current state: 0 approach, "
                          "1 capture")
+A_NAV_BIAS = ACC_LAYOUT.add("nav_bias", 12, "the navigation biases of the current state")
+A_NAV_ERROR = ACC_LAYOUT.add("nav_error", 12, "the navigation error of the current state "
+                             "(measured - true, navigation.measured_state's channels)")
 A_SAFETY = ACC_LAYOUT.add("safety", FS_LAYOUT, "the safety filter's state")
 A_SAFETY_CHANGED = ACC_LAYOUT.add("safety_changed", 1, "control steps where the filter changed "
                                   "the force")
@@ -186,6 +208,17 @@ REWARD_COLUMNS = RECORD_LAYOUT.columns("step")
 STEP_VECTORS = RECORD_LAYOUT.vectors("step")
 #: (Table 3 key, record column) of info["metrics"], in METRIC_KEYS order.
 METRIC_COLUMNS = tuple((key, dict(INFO_COLUMNS)[key]) for key in METRIC_KEYS)
+
+def policy_snapshot(x, t, p, p_f, cfg, acc, truth: bool = False):
+    """The :class:`~prox_env.physics.relative.ControlSnapshot` a policy reads of the
+    episode state ``x`` at time t: of the measured state (the current navigation error
+    ``acc[A_NAV_ERROR]``, :func:`prox_env.task.navigation.measured_state`) when the
+    configuration ``cfg`` has navigation errors on and ``truth`` is false, else of the
+    true state. The same measured state as the observation and the base laws."""
+    if cfg[C_NAV_ON] != 0.0 and not truth:
+        x = measured_state(x, acc[A_NAV_ERROR:A_NAV_ERROR + NAV_CHANNELS])
+    return control_snapshot(x, t, p, p_f)
+
 
 @njit(cache=True)
 def _separation_sq(x):
@@ -215,22 +248,38 @@ def _write_errors(eta, xi_rel, out, w):
 
 
 @njit(cache=True)
-def _observe_state(x, t1, p, cfg, acc, obs, out, w):
-    """At the end of a step (or at reset, t1 = 0) with a finite state: the relative
-    state (into the accumulator), the tracking errors, the observation, and the base
-    law's command for the next step (AVFTC's estimates advance there); ``w``: >=
-    RELATIVE_WORK_SIZE floats of scratch. Returns (potential, law status)."""
+def _observe_state(x, t1, k1, p, cfg, acc, obs, out, w):
+    """At the end of a step (or at reset, t1 = 0, k1 = 0) with a finite state: the
+    relative state, the tracking errors and the progress potential (of the TRUE state:
+    what the reward and the scores judge), then what the policy reads, of the MEASURED
+    state (:func:`prox_env.task.navigation.measured_state` at control instant k1; the
+    truth when ``C_NAV_ON`` is 0): the relative state (into the accumulator), the
+    observation and the base law's command for the next step (AVFTC's estimates advance
+    there); ``w``: >= RELATIVE_WORK_SIZE floats of scratch. Returns (potential, law
+    status)."""
+    p_f = cfg[C_P_F:C_P_F + 3]
     eta = acc[A_ETA:A_ETA + 6]
     xi_rel = acc[A_XI:A_XI + 6]
-    relative_state_into(x, cfg[C_P_F:C_P_F + 3], eta, xi_rel, w)
+    relative_state_into(x, p_f, eta, xi_rel, w)
     _write_errors(eta, xi_rel, out, w)
+    potential = progress_potential(eta, xi_rel, cfg[C_RW:C_RW + RW_SIZE])
+    pos_m, vel_m = out[O_POS_ERR], out[O_VEL_ERR]
+    xm = x
+    if cfg[C_NAV_ON] != 0.0:  # the policy's view: the measured state (docs/model.md §13)
+        navigation_update(p[P_NAV_KEY], k1, cfg[C_NAV_WHITE:C_NAV_WHITE + NAV_CHANNELS],
+                          cfg[C_NAV_BIAS:C_NAV_BIAS + NAV_CHANNELS], cfg[C_NAV_PHI],
+                          acc[A_NAV_BIAS:A_NAV_BIAS + NAV_CHANNELS],
+                          acc[A_NAV_ERROR:A_NAV_ERROR + NAV_CHANNELS])
+        xm = measured_state(x, acc[A_NAV_ERROR:A_NAV_ERROR + NAV_CHANNELS])
+        relative_state_into(xm, p_f, eta, xi_rel, w)
+        _, pos_m, vel_m, _ = tracking_errors_into(eta, xi_rel, w)
     tf = cfg[C_TF]
     if cfg[C_GUIDANCE] != 0.0 and acc[A_PHASE] == 0.0 and (
-            (out[O_POS_ERR] < cfg[C_CAPTURE_RADIUS] and out[O_VEL_ERR] < cfg[C_CAPTURE_SPEED])
+            (pos_m < cfg[C_CAPTURE_RADIUS] and vel_m < cfg[C_CAPTURE_SPEED])
             or t1 >= tf - cfg[C_CAPTURE_LEAD]):
         acc[A_PHASE] = 1.0  # capture: the base law flies from the next step on, for good
     encode_into(eta, xi_rel, max(tf - t1, 0.0) / tf, obs)
-    law_status = law_command(int(cfg[C_LAW]), x, t1, eta, xi_rel,
+    law_status = law_command(int(cfg[C_LAW]), xm, t1, eta, xi_rel,
                              cfg[C_LAW_PARAMS:C_LAW_PARAMS + LAW_PARAMS_SIZE],
                              acc[A_LAW_STATE:A_LAW_STATE + LAW_STATE_SIZE], p,
                              acc[A_U_LAW:A_U_LAW + 6])
@@ -253,7 +302,7 @@ def _observe_state(x, t1, p, cfg, acc, obs, out, w):
                                      -OBS_ACTION_CLIP), OBS_ACTION_CLIP)
     for i in range(6):
         out[O_U_LAW + i] = acc[A_U_LAW + i]
-    return progress_potential(eta, xi_rel, cfg[C_RW:C_RW + RW_SIZE]), law_status
+    return potential, law_status
 
 
 @njit(cache=True)
@@ -326,6 +375,79 @@ def hold_segment(x, t0, h, n_steps, u, p, cfg, min_sq, work):
 
 
 @njit(cache=True)
+def hold_pulsed_segment(x, t0, h, n_steps, u, limits, widths, p, cfg, min_sq, work):
+    """:func:`hold_segment` of one control period under the on-off thrusters' pulse
+    train (``widths``: the on-times of :func:`prox_env.physics.actuators.pulse_widths`;
+    torque ``u[0:3]`` held, thrust sign(u_i) phi_max,i on axis i while the pulse is on):
+    the same steps of h from t0, each split at the pulse edges inside it into pieces of
+    constant wrench (:func:`prox_env.physics.actuators.pulsed_interval`), every piece
+    integrated by :func:`~prox_env.physics.dynamics.truth_step` (sub-stepped above
+    ``cfg[C_MAX_ROTATION]``). The separation is checked as by :func:`hold_segment`: at
+    the end of every step and, with ``C_N_CHECK`` > 1, at the grid points in between on
+    the cubic Hermite interpolant of the piece that holds them (the wrench is constant
+    on a piece, so the interpolant keeps its h^4 accuracy across an edge); a violation
+    at an interior grid point re-integrates that piece from its start to there.
+    ``work``: (>= WORK_ROWS + 2, STATE_SIZE) scratch (row WORK_ROWS: the saved state;
+    row WORK_ROWS + 1, entries 30:36: the piece's wrench). Returns what
+    :func:`hold_segment` returns."""
+    keep_out_sq = cfg[C_KEEP_OUT] * cfg[C_KEEP_OUT]
+    max_range_sq = cfg[C_MAX_RANGE] * cfg[C_MAX_RANGE]
+    n_checks = int(cfg[C_N_CHECK])
+    max_rotation = cfg[C_MAX_ROTATION]
+    save = work[WORK_ROWS]
+    wrench = work[WORK_ROWS + 1, 30:36]
+    hc = h / n_checks
+    for j in range(n_steps):
+        a = j * h
+        b = a + h
+        if n_checks == 1:  # fixed stepping: the check after the step only
+            pulsed_interval(x, t0, a, h, u, limits, widths, p, work, wrench, max_rotation)
+        else:
+            n_cut = 0  # pieces: [a, e_1), [e_1, e_2), ..., [e_m, b) at the edges inside
+            pa = a
+            for e in range(4):
+                stop = b if e == 3 else _nth_smallest(widths, e)
+                if stop <= pa:
+                    continue
+                if stop > b:
+                    stop = b
+                save[:] = x
+                pulse_wrench(u, limits, widths, pa, wrench)
+                if pa == a and stop == b:
+                    truth_step(x, t0 + a, h, wrench, p, work, max_rotation)
+                else:
+                    truth_step(x, t0 + pa, stop - pa, wrench, p, work, max_rotation)
+                if _separation_sq(x) == _separation_sq(x):  # finite: check the grid points
+                    for i in range(n_cut + 1, n_checks):
+                        g = i * hc  # from the step's start
+                        if a + g > stop:
+                            break
+                        n_cut = i
+                        di = _hermite_separation_sq(save, x, (a + g - pa) / (stop - pa),
+                                                    stop - pa)
+                        if di < min_sq:
+                            min_sq = di
+                        if di < keep_out_sq or di > max_range_sq:  # cut short there
+                            x[:] = save
+                            truth_step(x, t0 + pa, a + g - pa, wrench, p, work,
+                                       max_rotation)
+                            status = STATUS_COLLISION if di < keep_out_sq \
+                                else STATUS_OUT_OF_RANGE
+                            return status, j * n_checks + i, min_sq
+                pa = stop
+                if pa >= b:
+                    break
+        d2 = _separation_sq(x)
+        if d2 < min_sq:
+            min_sq = d2
+        if not d2 >= keep_out_sq:  # also NaN
+            return (STATUS_NON_FINITE if d2 != d2 else STATUS_COLLISION), (j + 1) * n_checks, min_sq
+        if d2 > max_range_sq:
+            return STATUS_OUT_OF_RANGE, (j + 1) * n_checks, min_sq
+    return STATUS_RUNNING, n_steps * n_checks, min_sq
+
+
+@njit(cache=True)
 def transition(x, k, action, p, cfg, acc, obs, out):
     """Advance the episode by control step k -> k + 1 under ``action`` (6,), in place.
 
@@ -337,10 +459,13 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     torque u_law + ``C_APPROACH_TORQUE_SCALE`` f limits. Then the arithmetic of
     :func:`prox_env.task.sim.simulate`: u = sat(u_cmd) (Eq. 44), its force through the
     safety filter where ``C_SAFETY_ON`` (:func:`prox_env.task.safety.filter_force`,
-    its state and counts in ``acc``), then one constant-wrench segment
+    its state and counts in ``acc``; it reads the measured state where ``C_NAV_ON``, as
+    the policy does), then one constant-wrench segment
     (:func:`hold_segment`): steps of h from t_k = k * period with u held, step
     j starting at t_k + j h (as :func:`prox_env.physics.dynamics.propagate`), the separation
-    ||X|| checked on the grid of h / ``C_N_CHECK``: inside ``keep_out`` (collision),
+    ||X|| checked on the grid of h / ``C_N_CHECK`` (on-off thrusters, ``C_ACTUATOR_MODE``:
+    the pulse train of :func:`prox_env.physics.actuators.pulse_widths`,
+    :func:`hold_pulsed_segment`): inside ``keep_out`` (collision),
     beyond ``max_range``, or NaN ends the episode there (the step is cut short); at the
     end of the period the state's
     validity (:func:`prox_env.physics.dynamics.state_health`). Then the relative state
@@ -369,7 +494,8 @@ def transition(x, k, action, p, cfg, acc, obs, out):
         out[O_T] = t0
         return STATUS_CONTROLLER_DIVERGED
     # one scratch for the period: the integrator's rows, the segment's saved state, then
-    # the action path (f, u_cmd, u, f_prev) in the last row
+    # the action path (f, u_cmd, u, f_prev; on_off: the pulse widths, the piece's wrench)
+    # in the last row
     work = np.empty((WORK_ROWS + 2, STATE_SIZE))
     path = work[WORK_ROWS + 1]
     f, u_cmd, u, f_prev = path[0:6], path[6:12], path[12:18], path[18:24]
@@ -392,7 +518,10 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     saturate_into(u_cmd, limits, u)
     if cfg[C_SAFETY_ON] != 0.0:  # run-time assurance: the nearest safe force in the box
         phi = np.empty(3)
-        code = filter_force(x, u[3:6], cfg[C_PERIOD], cfg[C_SAFETY:C_SAFETY + SF_SIZE],
+        # the filter reads what the policy reads: the measured state (docs/model.md §12.7)
+        xf = measured_state(x, acc[A_NAV_ERROR:A_NAV_ERROR + NAV_CHANNELS]) \
+            if cfg[C_NAV_ON] != 0.0 else x
+        code = filter_force(xf, u[3:6], cfg[C_PERIOD], cfg[C_SAFETY:C_SAFETY + SF_SIZE],
                             limits[3:6], acc[A_SAFETY:A_SAFETY + FS_SIZE], phi)
         if code & FILTER_CHANGED:
             dsq = 0.0
@@ -412,7 +541,15 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     tf = cfg[C_TF]
     t0 = k * period
     min_sq = acc[A_MIN_SEPARATION] * acc[A_MIN_SEPARATION]
-    status, n_done, min_sq = hold_segment(x, t0, h, n_sub, u, p, cfg, min_sq, work)
+    on_off = cfg[C_ACTUATOR_MODE] == ACTUATOR_ON_OFF
+    widths = path[24:27]  # on_off: the thrusters' on-times
+    if on_off:  # the pulse train: the period split at its edges (hold_pulsed_segment)
+        pulse_widths_into(u, limits, period, cfg[C_MIN_IMPULSE_BIT], cfg[C_PULSE_QUANTUM],
+                          widths)
+        status, n_done, min_sq = hold_pulsed_segment(x, t0, h, n_sub, u, limits, widths, p,
+                                                     cfg, min_sq, work)
+    else:
+        status, n_done, min_sq = hold_segment(x, t0, h, n_sub, u, p, cfg, min_sq, work)
     acc[A_MIN_SEPARATION] = math.sqrt(min_sq)
     n_grid = n_sub * int(cfg[C_N_CHECK])
     if n_done == n_grid:  # the full period: on the control grid, as simulate's times[k + 1]
@@ -438,7 +575,8 @@ def transition(x, k, action, p, cfg, acc, obs, out):
             out[O_U_LAW + i] = 0.0
         potential = progress_potential(np.full(6, np.inf), np.zeros(6), rw)
     else:
-        potential, law_status = _observe_state(x, t1, p, cfg, acc, obs, out, work.reshape(-1))
+        potential, law_status = _observe_state(x, t1, k + 1, p, cfg, acc, obs, out,
+                                               work.reshape(-1))
         if law_status == LAW_DIVERGED:  # the next step has no command: the episode ends
             acc[A_LAW_FAILED] = 1.0
             if status == STATUS_RUNNING and k + 1 < int(cfg[C_N_CTRL]):
@@ -446,7 +584,12 @@ def transition(x, k, action, p, cfg, acc, obs, out):
     # potential-based shaping g_p Phi(s') - Phi(s) (g_p = 1: telescopes; scoring.py)
     r_progress = rw[RW_PROGRESS_DISCOUNT] * potential - acc[A_POTENTIAL]
     acc[A_POTENTIAL] = potential
-    d_dv, d_imp = effort_increment(u, p[P_FOLLOWER_M], duration)
+    if on_off:  # what the thrusters delivered: delta-v over the pulse segments, mean force
+        d_dv, d_imp, mean_force = pulse_effort(u, limits, widths, duration, p[P_FOLLOWER_M])
+        for i in range(3):
+            u[3 + i] = mean_force[i]
+    else:
+        d_dv, d_imp = effort_increment(u, p[P_FOLLOWER_M], duration)
     acc[A_DELTA_V] += d_dv
     acc[A_TORQUE_IMPULSE] += d_imp
     reward, r_pos, r_att, r_vel, r_angvel, r_effort = reward_terms(
@@ -523,7 +666,7 @@ def start_record(x, p, cfg, obs, out, acc) -> int:
     state0 = cfg[C_LAW_PARAMS + LAW_STATE0:C_LAW_PARAMS + LAW_STATE0 + LAW_STATE_SIZE]
     for i in range(LAW_STATE_SIZE):
         acc[A_LAW_STATE + i] = state0[i]
-    potential, law_status = _observe_state(x, 0.0, p, cfg, acc, obs, out,
+    potential, law_status = _observe_state(x, 0.0, 0, p, cfg, acc, obs, out,
                                            np.empty(RELATIVE_WORK_SIZE))
     acc[A_POTENTIAL] = potential
     if law_status == LAW_DIVERGED:  # the first step will end the episode at once

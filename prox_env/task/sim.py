@@ -5,7 +5,9 @@
     traj.save("run.npz")
 
 The loop: at each control step k (t_k = k * control_period) the controller reads
-the :class:`~prox_env.physics.relative.ControlSnapshot`, its command is saturated
+the :class:`~prox_env.physics.relative.ControlSnapshot` (of the measured state when the
+scenario's ``navigation`` errors are on, keyed by ``navigation.seed``; the recorded
+histories and the metrics are the truth's), its command is saturated
 (Eq. 44), and the applied wrench is held while RK4 advances the truth model
 ``control_period / dt`` steps. With ``safety_filter`` the saturated force passes the
 run-time-assurance filter first (:mod:`prox_env.task.safety`, the one the env's
@@ -20,16 +22,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..physics.actuators import saturate, wrench_limits
+from ..physics.actuators import (propagate_pulsed, pulse_effort, pulse_widths, saturate,
+                                 wrench_limits)
 from ..scenario.config import Scenario
 from .control import Controller, ZeroController, check_wrench
 from ..physics.dynamics import propagate
 from .episode import episode_arrays
 from ..physics.dynamics import state_health
 from .kernel import STATUS_NAMES, STATUS_NON_FINITE, STATUS_TIME_LIMIT
+from ..physics.layout import FOLLOWER, LEADER, P_FOLLOWER_M, P_NAV_KEY
+from .navigation import NAV_CHANNELS, measured_state, navigation_settings, navigation_update
 from .safety import (DEFAULT_KEEP_OUT_RADIUS_M, FILTER_CHANGED, FS_SIZE, SafetyFilter,
                      filter_force, filter_params, safety_summary)
-from ..physics.layout import FOLLOWER, LEADER, P_FOLLOWER_M
 from ..physics.relative import body_pose, control_snapshot
 from .scoring import table3_metrics
 from ..scenario.validation import real
@@ -137,6 +141,12 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
     p_f = np.asarray(scenario.target.position, dtype=float)
     limits = wrench_limits(scenario.actuators.torque_max, scenario.actuators.force_max)
     name = getattr(controller, "name", type(controller).__name__)
+    nav = navigation_settings(scenario)  # the envs' translation of the section
+    nav_on = nav["nav_on"] != 0.0
+    nav_bias, nav_err = np.zeros(NAV_CHANNELS), np.zeros(NAV_CHANNELS)
+    act = scenario.actuators
+    on_off = act.mode == "on_off"
+    pulsed_effort = [0.0, 0.0]  # on_off: delta-v and torque impulse over the pulse segments
     if settings is not None:
         fp = filter_params(settings, scenario, None, keep_out_radius)
         fstate = np.zeros(FS_SIZE)
@@ -159,7 +169,13 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         if not np.all(np.isfinite(x)):  # the plant, not the controller, left the numbers
             status, last = STATUS_NON_FINITE, k - 1
             break
-        snap = control_snapshot(x, t, p, p_f)
+        snap = control_snapshot(x, t, p, p_f)  # the truth: recorded and scored
+        if nav_on:  # the controller reads the measured state (docs/model.md §13)
+            navigation_update(p[P_NAV_KEY], k, nav["nav_white"], nav["nav_bias"],
+                              nav["nav_phi"], nav_bias, nav_err)
+            measured = control_snapshot(measured_state(x, nav_err), t, p, p_f)
+        else:
+            measured = snap
         for prefix, off in (("leader", LEADER), ("follower", FOLLOWER)):
             R, b, xi = _record_body(x, off)
             rec[f"{prefix}_R"][k], rec[f"{prefix}_b"][k], rec[f"{prefix}_xi"][k] = R, b, xi
@@ -169,10 +185,12 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
             status, last = STATUS_NON_FINITE + health, k
             rec["u_cmd"][k] = rec["u_applied"][k] = 0.0
             break
-        u_cmd = check_wrench(controller(snap), name)
+        u_cmd = check_wrench(controller(measured), name)
         u_app = saturate(u_cmd, limits)
         if settings is not None and k < n_ctrl:
-            codes[k] = filter_force(x, u_app[3:].copy(), period, fp, limits[3:], fstate, phi)
+            # the filter reads what the controller reads: the measured state (model.md §12.7)
+            codes[k] = filter_force(measured_state(x, nav_err) if nav_on else x,
+                                    u_app[3:].copy(), period, fp, limits[3:], fstate, phi)
             if codes[k] & FILTER_CHANGED:
                 delta[k] = float(np.linalg.norm((phi - u_app[3:]) / limits[3:]))
                 u_app[3:] = phi
@@ -181,7 +199,16 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         if hasattr(controller, "diagnostics"):
             for key, value in controller.diagnostics().items():
                 diagnostics.setdefault(key, np.full(n, np.nan))[k] = value
-        if k < n_ctrl:
+        if k < n_ctrl and on_off:  # the pulse train; the record holds what it delivered
+            widths = pulse_widths(u_app, limits, period, act.min_impulse_bit_Ns,
+                                  act.pulse_quantum_s)
+            propagate_pulsed(x, t, integ.step, n_sub, u_app, limits, widths, p,
+                             integ.max_rotation)
+            dv, imp, mean_force = pulse_effort(u_app, limits, widths, period, p[P_FOLLOWER_M])
+            rec["u_applied"][k, 3:] = mean_force
+            pulsed_effort[0] += dv
+            pulsed_effort[1] += imp
+        elif k < n_ctrl:
             propagate(x, t, integ.step, n_sub, u_app, p, integ.max_rotation)
         if progress is not None:
             progress(k + 1, n)
@@ -198,6 +225,8 @@ def simulate(scenario: Scenario, controller: Controller | None = None, *,
         safety = safety_summary(codes[:applied], delta[:applied])
     metrics = table3_metrics(rec["eta"][-1], rec["xi_rel"][-1], rec["u_applied"][:applied],
                              p[P_FOLLOWER_M], period)
+    if on_off:  # the pulses' delta-v (the norm of the mean force would understate it)
+        metrics["delta_v_mps"], metrics["torque_impulse_Nms"] = pulsed_effort
     return Trajectory(t=times[:rows], metrics=metrics, scenario_name=scenario.name,
                       controller_name=name, diagnostics=diagnostics,
                       status=STATUS_NAMES[status],
