@@ -32,6 +32,7 @@ is faster) and ~16 µs with the serial loop; the single env's own kernel is ~16 
 from __future__ import annotations
 
 import copy
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -55,6 +56,16 @@ from ..task.navigation import navigation_key
 from ..task.scoring import is_success
 
 _STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
+
+#: How numba's OpenMP threads wait between the threaded steps (``OMP_WAIT_POLICY``), unless
+#: the user set it: libgomp's default spins each idle thread after every parallel region,
+#: and on a busy machine the spinning thread takes the core the working one needs.
+#: Measured at N = 256 on 2 cores at load ~2.2 (other jobs): threads / serial loop 0.58
+#: with the default, 1.01 with PASSIVE (single env ~53k steps/s, serial ~55k either way).
+#: Read by libgomp when numba starts its threads (the first threaded step), so it is set
+#: here, at import; it changes no number, only the waiting.
+OMP_WAIT_POLICY_DEFAULT = "PASSIVE"
+os.environ.setdefault("OMP_WAIT_POLICY", OMP_WAIT_POLICY_DEFAULT)
 
 
 #: Most rows one vector env serves. A reset draws and packs every row in Python and a step
