@@ -4,10 +4,10 @@
     envs = gym.make_vec("prox_env/ProxOps-v0", num_envs=8,
                         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
 
-Row i is exactly a :class:`~prox_env.env.ProxOpsEnv` with the same constructor
-arguments (the one :class:`~prox_env.env_setup.EnvOptions` schema): the batch kernels of
-:mod:`prox_env.kernel` run the env's own :func:`~prox_env.kernel.transition` on every row (RK4, relative state, observation,
-reward terms), and resets draw through the same :func:`prox_env.episode.sample_episode`
+Row i is exactly a :class:`~prox_env.envs.env.ProxOpsEnv` with the same constructor
+arguments (the one :class:`~prox_env.envs.env_setup.EnvOptions` schema): the batch kernels of
+:mod:`prox_env.task.kernel` run the env's own :func:`~prox_env.task.kernel.transition` on every row (RK4, relative state, observation,
+reward terms), and resets draw through the same :func:`prox_env.task.episode.sample_episode`
 with one ``np_random`` per row; ``reset(seed=s)`` seeds row i with s + i, as
 :class:`gymnasium.vector.SyncVectorEnv` does. Observations, rewards, flags and the
 ``infos`` (Gymnasium's vector convention: each key an array over rows plus a ``_key``
@@ -19,7 +19,7 @@ rows that end or reset).
 Autoreset modes (``autoreset_mode``): NEXT_STEP (default; a finished row is reset by
 the next ``step``, whose action for it is ignored, with reward 0), SAME_STEP (reset
 within the finishing step; its last observation / info go to ``final_obs`` /
-``final_info``; what Stable-Baselines3 expects, see :mod:`prox_env.sb3`) and
+``final_info``; what Stable-Baselines3 expects, see :mod:`prox_env.envs.sb3`) and
 DISABLED (call ``reset(options={"reset_mask": mask})``).
 
 ``parallel`` picks the compiled loop over rows: numba ``prange`` threads (default) or a
@@ -32,6 +32,7 @@ is faster) and ~16 µs with the serial loop; the single env's own kernel is ~16 
 from __future__ import annotations
 
 import copy
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -55,6 +56,16 @@ from ..task.navigation import navigation_key
 from ..task.scoring import is_success
 
 _STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
+
+#: How numba's OpenMP threads wait between the threaded steps (``OMP_WAIT_POLICY``), unless
+#: the user set it: libgomp's default spins each idle thread after every parallel region,
+#: and on a busy machine the spinning thread takes the core the working one needs.
+#: Measured at N = 256 on 2 cores at load ~2.2 (other jobs): threads / serial loop 0.58
+#: with the default, 1.01 with PASSIVE (single env ~53k steps/s, serial ~55k either way).
+#: Read by libgomp when numba starts its threads (the first threaded step), so it is set
+#: here, at import; it changes no number, only the waiting.
+OMP_WAIT_POLICY_DEFAULT = "PASSIVE"
+os.environ.setdefault("OMP_WAIT_POLICY", OMP_WAIT_POLICY_DEFAULT)
 
 
 #: Most rows one vector env serves. A reset draws and packs every row in Python and a step
@@ -82,9 +93,9 @@ def _masked(values: np.ndarray, mask: np.ndarray, every: bool) -> np.ndarray:
 
 
 class ProxOpsVectorEnv(VectorEnv):
-    """N :class:`~prox_env.env.ProxOpsEnv` episodes in lockstep, stepped by one compiled
+    """N :class:`~prox_env.envs.env.ProxOpsEnv` episodes in lockstep, stepped by one compiled
     call. Constructor arguments: ``num_envs``, the env options of ``ProxOpsEnv``
-    (:class:`~prox_env.env_setup.EnvOptions`, same defaults; ``render_mode`` must be
+    (:class:`~prox_env.envs.env_setup.EnvOptions`, same defaults; ``render_mode`` must be
     None), ``autoreset_mode`` and ``parallel`` (see module)."""
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -171,7 +182,7 @@ class ProxOpsVectorEnv(VectorEnv):
         return tuple(self._seeds)
 
     def control_snapshot(self, i: int, *, truth: bool = False):
-        """The :class:`~prox_env.relative.ControlSnapshot` of row i: of the measured state
+        """The :class:`~prox_env.physics.relative.ControlSnapshot` of row i: of the measured state
         (with the scenario's navigation errors, what every policy reads; the truth while
         they are off), or of the true state with ``truth=True``."""
         return policy_snapshot(self._xs[i], float(self._outs[i, O_T]), self._ps[i],
@@ -211,7 +222,7 @@ class ProxOpsVectorEnv(VectorEnv):
         """Reset every row (or the rows of ``options["reset_mask"]``); ``seed``: None,
         an int s (row i gets s + i) or one seed per row (each None or an integer >= 0).
         Other ``options`` pin episode values on every reset row (see
-        :mod:`prox_env.episode`); autoresets, like ``SyncVectorEnv``'s, draw without them.
+        :mod:`prox_env.task.episode`); autoresets, like ``SyncVectorEnv``'s, draw without them.
         Everything is checked, and every row's next episode drawn, before any row
         changes: a bad seed or option leaves the env as it was."""
         n = self.num_envs

@@ -411,7 +411,7 @@ class Navigation(Section):
     #: Correlation time tau (s) of the Gauss-Markov biases: b_{k+1} = e^(-T/tau) b_k +
     #: sqrt(1 - e^(-2T/tau)) sigma_b n_k at the control period T.
     correlation_time_s: float = 100.0
-    #: Seed of the errors of :func:`prox_env.sim.simulate` (the envs derive theirs from
+    #: Seed of the errors of :func:`prox_env.task.sim.simulate` (the envs derive theirs from
     #: each episode's generator instead, without drawing from it).
     seed: int = 0
 
