@@ -135,7 +135,7 @@ def navigation_settings(scenario) -> dict:
     scaled standard deviation is > 0), ``nav_white`` and ``nav_bias`` (12 each, SI),
     ``nav_phi`` = exp(-control_period / correlation_time_s). The one translation of
     the section, used by the envs (:func:`prox_env.envs.env_setup.make_setup`) and
-    :func:`prox_env.sim.simulate`."""
+    :func:`prox_env.task.sim.simulate`."""
     nav = scenario.navigation
     white, bias = nav.white_std(), nav.bias_std()
     on = bool(np.any(white > 0.0) or np.any(bias > 0.0))
