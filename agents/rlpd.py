@@ -24,8 +24,12 @@ Offline Data") on Stable-Baselines3's SAC, plus the warm start of
   first step (SB3 takes uniformly random actions until ``learning_starts``).
 
 The demonstrations are loaded when training starts (not when a model is loaded for
-evaluation) and travel with the replay buffer (``save_replay_buffer``), so a resumed run
-keeps them; resumed without its buffer, it loads them again from ``demo_datasets``.
+evaluation). They are not in the saved replay buffer: ``replay_buffer.npz``
+(``save_replay_buffer``) holds the online transitions only, and a resumed run reads the
+demonstrations again from ``demo_datasets`` when its training starts
+(:meth:`RLPD.load_demonstrations`), so those dataset folders must still be there. A model
+zip read as plain data gets its :class:`DemoMixReplayBuffer` back from its
+``replay_buffer_kwargs`` (``_setup_model``).
 The saved model is an SB3 SAC zip whose policy class is :class:`RLPDPolicy`
 (``--policy rlpd:PATH`` loads it).
 """
@@ -198,6 +202,16 @@ class RLPD(SAC):
         if critic_subset is not None and critic_subset > n_critics:
             raise ValueError(f"critic_subset ({critic_subset}) must be <= n_critics "
                              f"({n_critics})")
+
+    def _setup_model(self) -> None:
+        # A model zip read as plain data (prox_env.agents.serialization.load_sb3_zip) has
+        # its pickled replay_buffer_class reset to None; its replay_buffer_kwargs (plain
+        # data) still say whether it mixed in demonstrations (demo_ratio): rebuild the
+        # class from them, else SB3's ReplayBuffer is handed demo_ratio and the load fails.
+        if self.replay_buffer_class is None and "demo_ratio" in (self.replay_buffer_kwargs
+                                                                 or {}):
+            self.replay_buffer_class = DemoMixReplayBuffer
+        super()._setup_model()
 
     # ------------------------------------------------------------------ demonstrations
     def load_demonstrations(self) -> Transitions | None:

@@ -1,6 +1,6 @@
 """Copy a training run's deliverables into ``agents/models/<algo>/`` (what ships).
 
-    python -m agents.ship runs/ppo agents/models/ppo [--final]
+    python -m agents.ship runs/ppo agents/models/ppo [--final] [--capture AGENT_FOLDER]
 
 By default the shipped model is the evaluation callback's best on
 ProxOpsPaper-v0 (``best/best_model.zip`` with its statistics); ``--final`` ships the last
@@ -12,7 +12,8 @@ without unpickling); ``model.zip`` ships too (fine-tuning resumes from it, also 
 unpickling). Also copied: ``config.yaml``,
 ``env_spec.json``, ``training.json``, ``training_curve.png`` and the evaluation
 history (of the whole run: a run continued with ``prox-env train --resume`` keeps one
-directory); not the checkpoints, replay buffers or TensorBoard logs. The shipped
+directory; a behaviour-cloned run folder of :mod:`.warmstart` has none and no curve, and
+ships with ``--final``); not the checkpoints, replay buffers or TensorBoard logs. The shipped
 training.json says which model it is and at how many steps (``shipped_timesteps``).
 """
 
@@ -91,8 +92,33 @@ def time_to_beat(run_dir, reference: str = "avftc") -> dict:
     return out
 
 
-def ship(run_dir, dest, final: bool = False) -> Path:
-    """Copy the deliverables of ``run_dir`` into ``dest`` (module docstring); returns ``dest``."""
+#: What of a capture agent's folder ships in a guidance agent's ``capture/``
+#: (:mod:`.phased`): its policy files, statistics and records.
+CAPTURE_KEEP = ("policy.json", "policy.safetensors", "vecnormalize.json", "env_spec.json",
+                "training.json", "config.yaml")
+
+
+def ship_capture(agent_folder, dest) -> Path:
+    """Copy the shipped agent ``agent_folder`` (e.g. ``agents/models/residual``) into
+    ``dest/capture/``: the network that flies a guidance agent's capture phase
+    (:mod:`.phased`), checked against the guidance agent's env when it loads."""
+    from .phased import CAPTURE_FOLDER
+    src, out = Path(agent_folder), Path(dest) / CAPTURE_FOLDER
+    missing = [n for n in ("policy.json", "policy.safetensors", "env_spec.json")
+               if not (src / n).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{src} is not a shipped agent's folder (no {', '.join(missing)})")
+    out.mkdir(parents=True, exist_ok=True)
+    for name in CAPTURE_KEEP:
+        if (src / name).is_file():
+            files.copy_file(src / name, out / name)
+    return out
+
+
+def ship(run_dir, dest, final: bool = False, capture=None) -> Path:
+    """Copy the deliverables of ``run_dir`` into ``dest`` (module docstring); with
+    ``capture`` (a shipped agent's folder) also that agent as the capture network
+    (:func:`ship_capture`); returns ``dest``."""
     run, dest = Path(run_dir), Path(dest)
     src = run if final else run / "best"
     model = src / ("model.zip" if final else "best_model.zip")
@@ -102,12 +128,22 @@ def ship(run_dir, dest, final: bool = False) -> Path:
     write_policy_files(model, src, dest)
     files.copy_file(model, dest / "model.zip")
     for name in KEEP:
-        files.copy_file(run / name, dest / name)
-    files.copy_file(run / "eval" / "evaluations.npz", dest / "evaluations.npz")
+        if (run / name).is_file() or name != "training_curve.png":
+            files.copy_file(run / name, dest / name)
+    history = run / "eval" / "evaluations.npz"
+    if history.is_file():
+        files.copy_file(history, dest / "evaluations.npz")
+    elif not final:
+        raise FileNotFoundError(f"no evaluation history to ship: {history}")
     info = files.read_json(dest / "training.json")
     info["shipped"] = "final model" if final else "best model of the evaluation callback"
     info["shipped_timesteps"] = _model_timesteps(model)
-    info["time_to_beat_avftc"] = time_to_beat(run)
+    # a run folder of behaviour cloning alone (prox_env.agents.warmstart) has no
+    # evaluation history: nothing says when it beat AVFTC's selection return
+    info["time_to_beat_avftc"] = time_to_beat(run) if history.is_file() else None
+    if capture is not None:
+        ship_capture(capture, dest)
+        info["capture_agent"] = str(capture)
     files.write_json(dest / "training.json", info)
     return dest
 
@@ -144,8 +180,11 @@ def main(argv=None) -> int:
     parser.add_argument("run_dir")
     parser.add_argument("dest")
     parser.add_argument("--final", action="store_true", help="ship the last model, not the best")
+    parser.add_argument("--capture", metavar="AGENT_FOLDER", default=None,
+                        help="a shipped agent's folder that flies the capture phase of a "
+                             "guidance agent (copied into DEST/capture/)")
     args = parser.parse_args(argv)
-    print(f"shipped to {ship(args.run_dir, args.dest, final=args.final)}")
+    print(f"shipped to {ship(args.run_dir, args.dest, final=args.final, capture=args.capture)}")
     return 0
 
 
