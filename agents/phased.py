@@ -28,17 +28,27 @@ PHASE_ENTRY = "phase clip=2"
 CAPTURE_FOLDER = "capture"
 
 
-def _interface_of_spec(record: dict) -> dict:
+def _interface_of_spec(record: dict, name: str) -> dict:
     """:func:`~prox_env.agents.demos.interface_of` of the env an env_spec.json record
-    names (its id and interface arguments)."""
+    names (its id and interface arguments). The record is untrusted input: its id must be
+    a registered prox_env id (:func:`~prox_env.agents.envs.check_task_id`; a
+    ``module:Env`` id would import a module) and only the interface keys
+    (:data:`~prox_env.agents.envs.INTERFACE_KEYS`) and ``control_period`` are passed on."""
     import gymnasium as gym
 
     import prox_env  # noqa: F401  (registers the ids)
 
     from .demos import interface_of
-    env = gym.make(record["env_id"], **(record.get("interface") or {}),
-                   **{k: v for k, v in (record.get("env_kwargs") or {}).items()
-                      if k == "control_period"})
+    from .envs import INTERFACE_KEYS, check_task_id
+    env_id = check_task_id(record.get("env_id"), f"capture agent {name}: env_spec.json env_id")
+    interface, env_kwargs = record.get("interface") or {}, record.get("env_kwargs") or {}
+    if not isinstance(interface, dict) or not isinstance(env_kwargs, dict):
+        raise ValueError(f"capture agent {name}: env_spec.json's interface and env_kwargs "
+                         "must be mappings")
+    kwargs = {k: v for k, v in interface.items() if k in INTERFACE_KEYS}
+    if "control_period" in env_kwargs:
+        kwargs["control_period"] = env_kwargs["control_period"]
+    env = gym.make(env_id, **kwargs)
     try:
         return interface_of(env.unwrapped.setup)
     finally:
@@ -114,7 +124,8 @@ def phased_or_plain(policy, model_path, env, name: str):
     if not isinstance(record, dict) or not isinstance(record.get("env_id"), str):
         raise ValueError(f"capture agent {folder}: its env_spec.json names no env id")
     entries, phase = check_capture_agent(str(folder), record.get("observation_layout"),
-                                         _interface_of_spec(record), observation_layout_of(env),
+                                         _interface_of_spec(record, str(folder)),
+                                         observation_layout_of(env),
                                          interface_of(_prox_env_of(env).setup))
     algo = saved_algo(folder / "policy.json")
     model, stats = load_model(algo, folder)

@@ -126,3 +126,32 @@ def test_a_capture_agent_of_another_action_path_is_refused_when_loading(tmp_path
     policy = Policy.parse(f"rlpd:{folder}")
     with pytest.raises(ValueError, match="another action path"):
         policy.single(policy.make_env("prox_env/ProxOpsGuidance-v1"))
+
+
+def test_a_capture_env_spec_naming_a_module_env_id_is_refused_without_importing_it(tmp_path):
+    """capture/env_spec.json is untrusted input: an env id of the ``module:Env`` form
+    (which gym.make would import) is refused in one line naming the field, and the module
+    is never imported."""
+    import json
+    import shutil
+    import sys
+
+    from prox_env.agents.policies import SHIPPED_MODELS, Policy
+    if not (SHIPPED_MODELS / "guidance").is_dir():
+        pytest.skip("no shipped guidance agent")
+    folder = tmp_path / "guidance"
+    shutil.copytree(SHIPPED_MODELS / "guidance", folder)
+    spec_path = folder / "capture" / "env_spec.json"
+    spec = json.loads(spec_path.read_text())
+    module = "prox_env_test_capture_side_effect"
+    (tmp_path / f"{module}.py").write_text("raise SystemExit('imported')\n")
+    sys.path.insert(0, str(tmp_path))
+    try:
+        spec["env_id"] = f"{module}:Env"
+        spec_path.write_text(json.dumps(spec))
+        policy = Policy.parse(f"rlpd:{folder}")
+        with pytest.raises(ValueError, match="env_spec.json env_id must be a prox_env env id"):
+            policy.single(policy.make_env("prox_env/ProxOpsGuidance-v1"))
+        assert module not in sys.modules
+    finally:
+        sys.path.remove(str(tmp_path))
