@@ -350,7 +350,15 @@ class Policy:
             if not isinstance(record, dict):
                 raise PolicyLoadError(f"{spec_path}: not an env record (a JSON object)")
             env_id = record.get("env_id")
+            if env_id is not None:  # untrusted: a "module:Env" id would make gym.make import it
+                from .envs import check_task_id
+                try:
+                    check_task_id(env_id, f"{spec_path}: env_id")
+                except ValueError as exc:
+                    raise PolicyLoadError(str(exc)) from None
             interface = record.get("interface")
+            if interface is not None and not isinstance(interface, dict):
+                raise PolicyLoadError(f"{spec_path}: interface must be a JSON object")
             if interface is None:  # recorded before interfaces were: derive it
                 from .envs import interface_kwargs
                 interface = interface_kwargs(env_id, record.get("env_kwargs") or {})

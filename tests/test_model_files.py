@@ -221,3 +221,27 @@ def test_a_bare_pickle_file_is_never_a_model(tmp_path, no_trust, monkeypatch):
             load_model("ppo", tmp_path / "model.pkl")
         monkeypatch.delenv(ser.TRUST_PICKLE_ENV, raising=False)
     assert not marker.exists()
+
+
+def test_an_env_spec_naming_a_module_env_id_is_refused_without_importing_it(tmp_path, capsys):
+    """env_spec.json is part of the model folder: an env id of gym's ``module:Env`` form
+    (gym.make would import the module) is refused in one line (exit 2) naming the file's
+    field, and the module is never imported."""
+    import sys
+
+    module = "prox_env_test_env_spec_side_effect"
+    (tmp_path / f"{module}.py").write_text(f"open({str(tmp_path / 'marker')!r}, 'w').close()\n")
+    folder = tmp_path / "ppo"
+    shutil.copytree(SHIPPED_MODELS / "ppo", folder)
+    spec = json.loads((folder / "env_spec.json").read_text())
+    spec["env_id"] = f"{module}:Env"
+    (folder / "env_spec.json").write_text(json.dumps(spec))
+    sys.path.insert(0, str(tmp_path))
+    try:
+        code = main(["evaluate", "--policy", f"ppo:{folder}", "--episodes", "1", "--no-yardstick",
+                     "--out", str(tmp_path / "out")])
+    finally:
+        sys.path.remove(str(tmp_path))
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "env_id must be a prox_env env id" in err[0], err
+    assert module not in sys.modules and not (tmp_path / "marker").exists()
