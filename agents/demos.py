@@ -377,7 +377,12 @@ def demo_transitions(datasets, setup=None, *, observation_shape=None) -> Transit
         ds = load_demos(Path(path))
         meta = ds.storage.metadata
         env_id = meta.get("prox_env_env_id")
+        if setup is not None:  # untrusted: a "module:Env" id would make gym.make import it
+            from .envs import check_task_id
+            check_task_id(env_id, f"demonstrations {path}: prox_env_env_id")
         kwargs = json.loads(meta.get("prox_env_env_kwargs") or "{}")
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"demonstrations {path}: prox_env_env_kwargs must be a JSON object")
         first_seed = int(np.asarray(meta.get("prox_env_seeds"))[0])
         env = None
         if setup is not None:

@@ -159,3 +159,29 @@ def test_caps_loss_is_zero_for_a_constant_policy_and_positive_otherwise():
     assert float(loss) == 0.0
     with pytest.raises(ValueError, match="caps_sigma"):
         CAPSPPO("MlpPolicy", venv, caps_sigma=0.0, device="cpu")
+
+
+def test_a_dataset_naming_a_module_env_id_is_refused_without_importing_it(avftc_demos, tmp_path):
+    """A dataset is untrusted input: its recorded env id of gym's ``module:Env`` form
+    (gym.make would import the module) is refused naming the field; nothing is imported."""
+    import shutil
+    import sys
+
+    from prox_env.agents.demos import demo_transitions, training_env_setup
+    _, result = avftc_demos
+    copy = tmp_path / "crafted-v0"
+    shutil.copytree(result.path, copy)
+    meta_path = copy / "data" / "metadata.json"
+    meta = json.loads(meta_path.read_text())
+    module = "prox_env_test_dataset_side_effect"
+    meta["prox_env_env_id"] = f"{module}:Env"
+    meta_path.write_text(json.dumps(meta))
+    (tmp_path / f"{module}.py").write_text("raise SystemExit('imported')\n")
+    sys.path.insert(0, str(tmp_path))
+    try:
+        env = gym.make("prox_env/ProxOps-v0")
+        with pytest.raises(ValueError, match="prox_env_env_id must be a prox_env env id"):
+            demo_transitions([copy], training_env_setup(env))
+        assert module not in sys.modules
+    finally:
+        sys.path.remove(str(tmp_path))
