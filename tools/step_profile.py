@@ -86,7 +86,9 @@ def _loop_observe(x, p, cfg, acc0, acc, obs, out, n):
     w = np.empty(256)
     for _ in range(n):
         acc[:] = acc0
-        if OBSERVE_SCRATCH:
+        if OBSERVE_ARGS == 9:  # with the control instant k1 (navigation errors)
+            a, b = kernel._observe_state(x, 1.0, 1, p, cfg, acc, obs, out, w)
+        elif OBSERVE_ARGS == 8:
             a, b = kernel._observe_state(x, 1.0, p, cfg, acc, obs, out, w)
         else:
             a, b = kernel._observe_state(x, 1.0, p, cfg, acc, obs, out)
@@ -109,7 +111,9 @@ def _loop_reward(out, cfg, u, n):
 
 
 HAS_SEGMENT = hasattr(kernel, "hold_segment")
-OBSERVE_SCRATCH = kernel._observe_state.py_func.__code__.co_argcount == 8
+#: The kernel's _observe_state signature on this commit: 7 arguments (no scratch), 8 (with
+#: the scratch w), 9 (with the control instant k1 too, since the navigation errors).
+OBSERVE_ARGS = kernel._observe_state.py_func.__code__.co_argcount
 HAS_BUFFER = hasattr(kernel, "transition_buffer")
 
 
