@@ -7,11 +7,11 @@ zip with such an entry in ``data``, a ``vecnormalize.pkl``, a pickled replay buf
 agents and ``prox-env train`` outputs load without any unpickling at all.
 """
 
-import base64
+import importlib.util
 import json
-import os
 import pickle
 import shutil
+import sys
 import zipfile
 from pathlib import Path
 
@@ -27,28 +27,14 @@ from prox_env.cli import main  # noqa: E402
 SHIPPED = ("ppo", "residual", "sac", "ppo_v0", "guidance")
 
 
-class _Payload:
-    def __init__(self, path):
-        self.path = str(path)
-
-    def __reduce__(self):
-        return (os.system, (f"touch {self.path}",))
-
-
-def payload(marker) -> bytes:
-    return pickle.dumps(_Payload(marker))
-
-
-def crafted_zip(src: Path, dest: Path, marker: Path, key: str) -> None:
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w") as zout:
-        for item in zin.infolist():
-            blob = zin.read(item.filename)
-            if item.filename == "data":
-                data = json.loads(blob)
-                data[key] = {":type:": "<class 'function'>",
-                             ":serialized:": base64.b64encode(payload(marker)).decode()}
-                blob = json.dumps(data).encode()
-            zout.writestr(item, blob)
+# The crafted files are the audit tool's (tools/audit.py: its model-file cases build the same
+# ones): a pickle that runs ``touch marker`` when loaded, and an SB3 zip carrying one.
+_spec = importlib.util.spec_from_file_location(
+    "audit", Path(__file__).resolve().parents[1] / "tools" / "audit.py")
+audit = sys.modules.setdefault("audit", importlib.util.module_from_spec(_spec))
+if audit.__spec__ is _spec:  # first to load it (test_audit_cases may have)
+    _spec.loader.exec_module(audit)
+payload, crafted_zip = audit.pickled_payload, audit.crafted_model_zip
 
 
 @pytest.fixture
@@ -203,7 +189,7 @@ def test_a_tensor_file_holding_a_pickle_is_refused(run_copy, tmp_path, no_trust)
                 import io
                 import torch
                 buf = io.BytesIO()
-                torch.save({"x": _Payload(marker)}, buf)
+                torch.save({"x": audit._Payload(marker)}, buf)
                 blob = buf.getvalue()
             zout.writestr(item, blob)
     with pytest.raises(ValueError, match="policy|pickled|Weights"):
