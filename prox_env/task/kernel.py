@@ -221,6 +221,18 @@ def policy_snapshot(x, t, p, p_f, cfg, acc, truth: bool = False):
 
 
 @njit(cache=True)
+def _end_of_step_status(d2, keep_out_sq, max_range_sq):
+    """The status of a step that ends at squared separation ``d2``: a collision (non-finite
+    when d2 is NaN) inside the keep-out sphere, out of range beyond ``max_range``, else
+    running."""
+    if not d2 >= keep_out_sq:  # also NaN
+        return STATUS_NON_FINITE if d2 != d2 else STATUS_COLLISION
+    if d2 > max_range_sq:
+        return STATUS_OUT_OF_RANGE
+    return STATUS_RUNNING
+
+
+@njit(cache=True)
 def _separation_sq(x):
     """||b - b0||^2 = ||X||^2 (m^2): the follower's squared distance from the leader."""
     s = 0.0
@@ -367,10 +379,9 @@ def hold_segment(x, t0, h, n_steps, u, p, cfg, min_sq, work):
                     return status, j * n_checks + i, min_sq
         if d2 < min_sq:
             min_sq = d2
-        if not d2 >= keep_out_sq:  # also NaN
-            return (STATUS_NON_FINITE if d2 != d2 else STATUS_COLLISION), (j + 1) * n_checks, min_sq
-        if d2 > max_range_sq:
-            return STATUS_OUT_OF_RANGE, (j + 1) * n_checks, min_sq
+        status = _end_of_step_status(d2, keep_out_sq, max_range_sq)
+        if status != STATUS_RUNNING:
+            return status, (j + 1) * n_checks, min_sq
     return STATUS_RUNNING, n_steps * n_checks, min_sq
 
 
@@ -440,10 +451,9 @@ def hold_pulsed_segment(x, t0, h, n_steps, u, limits, widths, p, cfg, min_sq, wo
         d2 = _separation_sq(x)
         if d2 < min_sq:
             min_sq = d2
-        if not d2 >= keep_out_sq:  # also NaN
-            return (STATUS_NON_FINITE if d2 != d2 else STATUS_COLLISION), (j + 1) * n_checks, min_sq
-        if d2 > max_range_sq:
-            return STATUS_OUT_OF_RANGE, (j + 1) * n_checks, min_sq
+        status = _end_of_step_status(d2, keep_out_sq, max_range_sq)
+        if status != STATUS_RUNNING:
+            return status, (j + 1) * n_checks, min_sq
     return STATUS_RUNNING, n_steps * n_checks, min_sq
 
 
