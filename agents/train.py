@@ -547,8 +547,12 @@ def _load_resume(cls, state: ResumeState, train_env, cfg: AgentConfig, out: Path
     spec = state.run_dir / "env_spec.json"
     check_env_spec(spec if spec.is_file() else None, train_env)
     try:
+        # the class's own terms the config sets (CAPSPPO's λ_T, λ_S, σ), not the saved ones
+        overrides = {k: cfg.hyperparams[k] for k in getattr(cls, "RESUME_FROM_CONFIG", ())
+                     if k in cfg.hyperparams}
         model = load_sb3_zip(cls, state.model, env=train_env, known=resume_objects(cls, cfg),
-                             device="cpu", tensorboard_log=str(out / "tb"), verbose=verbose)
+                             device="cpu", tensorboard_log=str(out / "tb"), verbose=verbose,
+                             **overrides)
     except UnsafeModelFile:
         raise
     except Exception as exc:  # SB3 raises assorted errors for a wrong or corrupt file

@@ -92,3 +92,33 @@ def test_config_accepts_ppo_arguments_and_checks_caps_ones():
         _model(caps_sigma=0.0)
     with pytest.raises(ValueError, match="caps_temporal"):
         _model(caps_temporal=-1.0)
+
+
+def test_resume_takes_the_caps_terms_and_learning_rate_from_the_config(tmp_path):
+    """Fine-tuning a plain PPO run with ``--algo ppo_caps --resume``: the resumed model
+    runs with the config's λ_T, λ_S, σ and learning rate, not the file's (SB3's load keeps
+    the saved ones: a plain PPO file has no CAPS terms, and rebuilds the learning-rate
+    schedule from the saved rate)."""
+    import dataclasses
+
+    from prox_env.agents.config import load_agent_config
+    from prox_env.agents.train import train
+
+    def tiny(algo, **hyper):
+        cfg = load_agent_config(algo="ppo")
+        return dataclasses.replace(
+            cfg, algo=algo, n_timesteps=128, n_envs=2, eval_freq=10**6, checkpoint_freq=10**6,
+            hyperparams={**cfg.hyperparams, "n_steps": 64, "batch_size": 64, "n_epochs": 1,
+                         **hyper},
+            policy_kwargs={**cfg.policy_kwargs, "net_arch": [16, 16]},
+            env_kwargs={**cfg.env_kwargs, "tf": 20.0})
+
+    train(tiny("ppo", learning_rate=3e-4), tmp_path / "plain", progress_bar=False)
+    model = train(tiny("ppo_caps", learning_rate=1e-5, caps_temporal=2.5, caps_spatial=0.25,
+                       caps_sigma=0.125),
+                  tmp_path / "caps", resume=tmp_path / "plain", timesteps=128,
+                  progress_bar=False)
+    assert isinstance(model, CAPSPPO)
+    assert (model.caps_temporal, model.caps_spatial, model.caps_sigma) == (2.5, 0.25, 0.125)
+    assert model.lr_schedule(1.0) == pytest.approx(1e-5)
+    assert model.policy.optimizer.param_groups[0]["lr"] == pytest.approx(1e-5)
