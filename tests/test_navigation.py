@@ -272,3 +272,51 @@ def test_simulate_filters_the_measured_state_as_the_kernel_does():
                     safety_filter=True)
     assert info["safety_interventions"] > 0 and traj.safety["safety_interventions"] > 0
     np.testing.assert_array_equal(np.array(u), traj.u_applied[:-1])
+
+
+def test_navigation_allowance_is_k_sigma_of_the_position_error():
+    """The barrier radius grows by navigation_sigmas x the per-axis std of the position
+    error (white and bias, times the scale), and by nothing with navigation off or k = 0."""
+    from prox_env.task.kernel import C_SAFETY
+    from prox_env.task.safety import SF_R_S, SafetyFilter, navigation_allowance
+    base = load_scenario("paper_tf600")
+    assert navigation_allowance(base, 3.0) == 0.0
+    s3 = apply_overrides(base, {"navigation.scale": 3.0, "navigation.position_white_m": 0.03,
+                                "navigation.position_bias_m": 0.04})
+    assert navigation_allowance(s3, 3.0) == pytest.approx(3.0 * 3.0 * 0.05, rel=1e-15)
+    assert navigation_allowance(s3, 0.0) == 0.0
+    r_s = {}
+    for scale, sig in ((0.0, 3.0), (3.0, 3.0), (3.0, 0.0)):
+        env = gym.make("prox_env/ProxOps-v0", scenario_overrides={"navigation.scale": scale},
+                       safety_filter={"navigation_sigmas": sig}).unwrapped
+        r_s[scale, sig] = env.setup.cfg[C_SAFETY + SF_R_S]
+    keep = 1.0 + SafetyFilter().margin_m
+    assert r_s[0.0, 3.0] == r_s[3.0, 0.0] == keep
+    assert r_s[3.0, 3.0] == pytest.approx(keep + 9.0 * math.hypot(0.02, 0.02), rel=1e-12)
+    with pytest.raises(ConfigError, match="safety_filter.navigation_sigmas must be"):
+        gym.make("prox_env/ProxOps-v0", safety_filter={"navigation_sigmas": -1.0})
+
+
+def test_the_allowance_keeps_the_true_state_out_under_navigation_errors():
+    """A policy that pushes at the leader with full force from 2 m, under navigation x3:
+    the filter holds the MEASURED separation at the barrier, so without the allowance the
+    true one dips into the keep-out sphere in some episodes; with the default 3 sigma it
+    stays out in all (docs/model.md §12.7)."""
+    def closest(sigmas, seed):
+        env = gym.make("prox_env/ProxOps-v0", scenario_overrides={"navigation.scale": 3.0},
+                       safety_filter={"navigation_sigmas": sigmas}, tf=120.0).unwrapped
+        env.reset(seed=seed, options={"position": [0.0, 2.0, 0.0],
+                                      "velocity": [0.0, -0.1, 0.0]})
+        d = np.inf
+        while True:
+            m = control_snapshot(env.state, env._t, env.params, env.setup.p_f)
+            d = min(d, float(np.linalg.norm(m.X)))
+            _, _, te, tr, info = env.step(np.r_[0.0, 0.0, 0.0, -np.sign(m.Q.T @ m.X)])
+            if te or tr:
+                m = control_snapshot(env.state, env._t, env.params, env.setup.p_f)
+                return min(d, float(np.linalg.norm(m.X)))
+    seeds = range(2_000_300, 2_000_320)
+    without = [closest(0.0, s) for s in seeds]
+    with_allowance = [closest(3.0, s) for s in seeds]
+    assert min(without) < 1.0  # the measured-state barrier alone is not a certificate
+    assert min(with_allowance) > 1.0

@@ -111,6 +111,8 @@ class SafetyFilter(Section):
     inertia_factor_range: tuple[float, float] | None = None
     #: Multiplier of the Eq. 68–69 disturbance bounds the filter assumes, on top of the scenario's scale (1: exactly the bound of the scenario's disturbance).
     disturbance_bound_factor: float = 1.0
+    #: Standard deviations k of the navigation position error that the barrier radius adds when navigation errors are on: r_s grows by :func:`navigation_allowance` = k σ_X (σ_X the per-axis position error std, white noise and bias, times `navigation.scale`; 0 with navigation off). The filter reads the measured state, so without it the certificate does not hold for the true state (docs/model.md §12.7). 0: no allowance.
+    navigation_sigmas: float = 3.0
 
     def __post_init__(self) -> None:
         self._norm("margin_m", real, (">=", 0.0), ("<=", 1e3))
@@ -128,6 +130,7 @@ class SafetyFilter(Section):
                 self._norm(name, interval, 1e-3, 1e3)
                 if getattr(self, name)[0] <= 0.0:
                     raise ConfigError(f"{self._path(name)} must be > 0")
+        self._norm("navigation_sigmas", real, (">=", 0.0), ("<=", 100.0))
         self._norm("disturbance_bound_factor", real, (">=", 0.0), ("<=", 1e6))
 
     @classmethod
@@ -241,12 +244,29 @@ def pwm_allowance(scenario, m_lo: float) -> float:
     return math.sqrt(3.0) * (act.force_max * T * T / 8.0 + impulse_error * T) / m_lo
 
 
+def navigation_allowance(scenario, sigmas: float) -> float:
+    """Extra barrier radius (m) for navigation errors (docs/model.md §12.7), 0 with
+    navigation off. The filter keeps h_n(x_hat) >= 0 for the measured state; the true
+    separation along the barrier's normal n differs from the measured one by n.dX, whose
+    standard deviation is, per axis, sigma_X = scale sqrt(position_white_m^2 +
+    position_bias_m^2) (white noise plus the stationary Gauss-Markov bias, the same on
+    every axis, so the same for any unit n). The radius grows by ``sigmas`` sigma_X: with
+    3 (the default) the true separation keeps r_s with about 99.9 % one-sided confidence
+    per control instant. Not covered: the velocity term |n.v_hat| |n.dv| / a of the bound,
+    small at the slow closing speeds the braking curve leaves near r_s."""
+    nav = scenario.navigation
+    if nav.scale <= 0.0:
+        return 0.0
+    return sigmas * nav.scale * math.hypot(nav.position_white_m, nav.position_bias_m)
+
+
 def filter_params(settings: SafetyFilter, scenario, randomization=None,
                   keep_out_radius: float = 1.0) -> np.ndarray:
     """The compiled filter's parameter vector (``SF_*``) of ``settings`` on a task: the
     scenario (its limits, constants, nominal follower, leader and disturbance), the
     randomisation ranges (None: the fixed case) and the keep-out radius (m). With on-off
-    thrusters the barrier radius adds :func:`pwm_allowance`."""
+    thrusters the barrier radius adds :func:`pwm_allowance`, with navigation errors
+    :func:`navigation_allowance`."""
     fol, act = scenario.follower, scenario.actuators
     if randomization is not None:
         m_lo, m_hi = randomization.mass_factor
@@ -273,7 +293,8 @@ def filter_params(settings: SafetyFilter, scenario, randomization=None,
     lam0 = float(np.linalg.eigvalsh(np.asarray(lead.inertia, dtype=float))[2])
     phi_max, tau_max = act.force_max, act.torque_max
     return SF_LAYOUT.pack(
-        r_s=keep_out_radius + settings.margin_m + pwm_allowance(scenario, m_lo),
+        r_s=(keep_out_radius + settings.margin_m + pwm_allowance(scenario, m_lo)
+             + navigation_allowance(scenario, settings.navigation_sigmas)),
         a1=settings.braking_fraction * phi_max / m_hi,
         m_lo=m_lo, m_hi=m_hi, dist_acc=phi_d / m_lo, mu=c.mu,
         j2_coef=J2_GRADIENT_FACTOR * c.mu * c.j2 * c.r_earth ** 2,
