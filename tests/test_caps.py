@@ -122,3 +122,16 @@ def test_resume_takes_the_caps_terms_and_learning_rate_from_the_config(tmp_path)
     assert (model.caps_temporal, model.caps_spatial, model.caps_sigma) == (2.5, 0.25, 0.125)
     assert model.lr_schedule(1.0) == pytest.approx(1e-5)
     assert model.policy.optimizer.param_groups[0]["lr"] == pytest.approx(1e-5)
+
+
+@pytest.mark.parametrize("name", ["ppo_smooth", "ppo_caps_finetune", "ppo_caps_finetune_nofuel",
+                                  "ppo_caps_strong", "ppo_caps_off", "ppo_caps_slow"])
+def test_packaged_caps_configs_load(name):
+    """Each packaged CAPS config passes the config checks (its arguments are CAPSPPO's,
+    its env kwargs valid) and says what it sets."""
+    from prox_env.agents.config import load_agent_config
+    cfg = load_agent_config(name, algo="ppo_caps")
+    assert cfg.algo == "ppo_caps" and cfg.env_id == "prox_env/ProxOps-v1"
+    assert {"caps_temporal", "caps_spatial", "caps_sigma"} <= set(cfg.hyperparams)
+    if name == "ppo_caps_off":
+        assert cfg.hyperparams["caps_temporal"] == cfg.hyperparams["caps_spatial"] == 0.0

@@ -2,7 +2,7 @@
 # ppo_caps_finetune.yaml: the shipped pure PPO (agents/models/ppo) fine-tuned with the
 # CAPS terms alone (agents/caps.py) on exactly the training reward it was trained with, and
 # a stronger temporal term (λ_T 1.0). Measured against ppo_caps_finetune.yaml (fuel 0.3,
-# terminal 2, λ_T 0.5), which lost accuracy after ~150k steps (agents/models/README.md).
+# terminal 2, λ_T 0.5), whose selection success fell 40 → 20 % by 200k steps (agents/models/README.md).
 #   prox-env train --algo ppo_caps --config ppo_caps_finetune_nofuel --resume agents/models/ppo \
 #       --timesteps 300000 --out runs/ppo_caps_nofuel
 prox_env/ProxOps-v1:
