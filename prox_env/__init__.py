@@ -22,6 +22,7 @@ that has not imported prox_env (e.g. a subprocess worker), use the id
 
 import warnings
 from importlib import metadata as _metadata
+from collections.abc import Mapping
 from types import MappingProxyType
 
 from gymnasium.envs.registration import register
@@ -60,15 +61,25 @@ _PAPER_CASE = {"scenario": "paper_tf600", "randomization": None}
 _ENV = ("prox_env.envs.env:ProxOpsEnv", "prox_env.envs.vector_env:ProxOpsVectorEnv")
 
 
+#: The make options (``EnvSpec`` fields) of the ids whose ``gym.make`` returns the env
+#: itself, without Gymnasium's OrderEnforcing and PassiveEnvChecker wrappers (v2: ~0.4 us
+#: of a ~5.5 us step, ``tools/step_profile.py``). The env keeps what they guard: it refuses
+#: step() and render() before reset() (and step() after the episode ended) itself, and it
+#: passes ``gymnasium.utils.env_checker.check_env`` (tests/test_env.py checks both on every
+#: such id). ``gym.make(id, disable_env_checker=False)`` still adds the checker.
+_UNWRAPPED_MAKE = MappingProxyType({"order_enforce": False, "disable_env_checker": True})
+
+
 def _register_pair(name: str, version: str, entry_points: tuple[str, str],
-                   kwargs: dict | None = None) -> None:
+                   kwargs: dict | None = None, make: Mapping | None = None) -> None:
     """Register ``prox_env/{name}-{version}`` (randomised episodes) and
-    ``prox_env/{name}Paper-{version}`` (the paper case), both with ``kwargs``."""
+    ``prox_env/{name}Paper-{version}`` (the paper case), both with ``kwargs`` (the env's
+    arguments) and ``make`` (``EnvSpec`` fields: what ``gym.make`` wraps it in)."""
     entry_point, vector_entry_point = entry_points
     for suffix, case in (("", {}), ("Paper", _PAPER_CASE)):
         register(id=f"prox_env/{name}{suffix}-{version}", entry_point=entry_point,
                  vector_entry_point=vector_entry_point,
-                 kwargs={**REGISTERED_TIMING, **case, **(kwargs or {})})
+                 kwargs={**REGISTERED_TIMING, **case, **(kwargs or {})}, **(make or {}))
 
 
 _register_pair("ProxOps", "v0", _ENV)
@@ -78,7 +89,8 @@ _register_pair("ProxOps", "v1", _ENV, {"observation": "v1", "action_filter_s": 3
 # v2: v0's task, observation and action at the accuracy-budgeted step (integration.stepping:
 # budgeted: 1 mm / 1e-6 rad over t_f against DOP853, docs/model.md §3) with the lean step
 # info (status and t while running, the full info on the step that ends the episode).
-_register_pair("ProxOps", "v2", _ENV, {"stepping": "budgeted", "info": "lean"})
+# gym.make returns the v2 env itself (_UNWRAPPED_MAKE).
+_register_pair("ProxOps", "v2", _ENV, {"stepping": "budgeted", "info": "lean"}, _UNWRAPPED_MAKE)
 # Residual control on AVFTC (the controller's command + 0.2 x the filtered action, the
 # observation adding the base law's next command: 25 entries). The class composes a
 # baseline's compiled law with the env; its module is in prox_env.baselines (this

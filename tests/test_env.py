@@ -83,6 +83,52 @@ def test_sb3_check_env_without_warnings(env_id):
     env.close()
 
 
+#: The registered ids whose ``gym.make`` returns the env itself (no OrderEnforcing, no
+#: PassiveEnvChecker: prox_env._UNWRAPPED_MAKE), read from the registry.
+UNWRAPPED_IDS = sorted(i for i, spec in gym.registry.items()
+                       if i.startswith("prox_env/") and not spec.order_enforce)
+
+
+def test_only_v2_is_made_without_wrappers():
+    assert UNWRAPPED_IDS == ["prox_env/ProxOps-v2", "prox_env/ProxOpsPaper-v2"]
+    for env_id in UNWRAPPED_IDS:
+        assert gym.registry[env_id].disable_env_checker
+    env = gym.make(IDS[0])  # v0 keeps Gymnasium's default wrappers
+    assert isinstance(env, gym.wrappers.OrderEnforcing)
+    assert isinstance(env.env, gym.wrappers.PassiveEnvChecker)
+
+
+@pytest.mark.parametrize("env_id", UNWRAPPED_IDS)
+def test_env_made_without_wrappers_keeps_their_guarantees(env_id):
+    """What OrderEnforcing and PassiveEnvChecker guard, the env does itself: step() and
+    render() refused before reset(), step() after the end, Gymnasium's check_env
+    passes on what gym.make returns; bad actions get their one-line errors."""
+    from gymnasium.utils.env_checker import check_env
+    env = gym.make(env_id, tf=2.0)
+    assert env is env.unwrapped and isinstance(env, ProxOpsEnv)
+    with pytest.raises(RuntimeError, match=r"step\(\) before reset"):
+        env.step(np.zeros(6, dtype=np.float32))
+    with pytest.raises(RuntimeError, match=r"render\(\) before reset"):
+        env.render()
+    env.reset(seed=2_000_000)
+    for bad, words in (([np.nan] * 6, "finite"), (np.zeros(5), "shape"),
+                       (np.full(6, np.inf, dtype=np.float32), "finite"), ("abc", "real numbers")):
+        with pytest.raises(ValueError, match=words):
+            env.step(bad)
+    assert env.control_step == 0  # refused actions change nothing
+    env.step(np.zeros(6, dtype=np.float32))
+    *_, truncated, info = env.step(np.zeros(6, dtype=np.float32))
+    assert truncated and info["status"] == "time_limit"
+    with pytest.raises(RuntimeError, match="time_limit"):
+        env.step(np.zeros(6, dtype=np.float32))
+    made = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(made)
+    made.close()
+    env.close()
+
+
 def test_import_stays_light():
     code = ("import sys, gymnasium as gym, prox_env; gym.make('prox_env/ProxOps-v0');"
             "heavy = [m for m in ('matplotlib', 'torch', 'stable_baselines3') if m in sys.modules];"

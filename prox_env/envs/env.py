@@ -21,9 +21,9 @@ from .env_setup import (EnvOptions, as_action, check_reset_position, make_setup,
                         options_table, reset_info, step_info)
 from ..task.episode import EpisodeConditions, sample_episode, episode_arrays
 from ..task.kernel import (B_ACC, B_CFG, B_OBS, B_OUT, B_P, B_X, BUF_SIZE, C_NAV_ON, O_ATT_ERR,
-                           O_POS_ERR, O_REWARD, O_T, STATUS_COLLISION, STATUS_NAMES,
+                           O_POS_ERR, STATUS_COLLISION, STATUS_NAMES,
                            STATUS_RUNNING, STATUS_TIME_LIMIT, policy_snapshot,
-                           start_record_buffer, transition_buffer)
+                           start_record_buffer, step_buffer)
 from ..scenario.config import Scenario
 from ..task.observation import OBS_SIZE, observation_table
 from ..physics.relative import relative_pose
@@ -377,22 +377,21 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
                 "step() before reset()" if self._status is None else
                 f"step() after the episode ended (status {STATUS_NAMES[self._status]!r}); "
                 "call reset()")
-        status = transition_buffer(self._buf, self._k, action)
+        status, t, reward = step_buffer(self._buf, self._k, action)
         if status < 0:
             raise ValueError(f"action must be finite (and action * limits representable), "
                              f"got {action.tolist()}")
-        out = self._out
         self._k += 1
-        self._t = t = out.item(O_T)
+        self._t = t
         self._status = status
         if self.render_mode is not None:
             self._trail.append(relative_pose(self._x)[1])
-        if self._lean and status == STATUS_RUNNING:
-            info = {"status": "running", "t": t}
-        else:
-            info = step_info(out.tolist(), status)
-        return (self._obs.copy(), out.item(O_REWARD), status >= STATUS_COLLISION,
-                status == STATUS_TIME_LIMIT, info)
+        if status == STATUS_RUNNING:  # neither terminated nor truncated
+            info = {"status": "running", "t": t} if self._lean \
+                else step_info(self._out.tolist(), status)
+            return self._obs.copy(), reward, False, False, info
+        return (self._obs.copy(), reward, status >= STATUS_COLLISION,
+                status == STATUS_TIME_LIMIT, step_info(self._out.tolist(), status))
 
     def step_info(self) -> dict:
         """The full ``info`` of the last step (every key of the Info section, whatever
@@ -405,12 +404,14 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
 
     def render(self):
         """An (H, W, 3) uint8 image of the relative pose and the trail so far
-        (``render_mode="rgb_array"``); None without a render mode."""
+        (``render_mode="rgb_array"``); None without a render mode. Before the first
+        reset a RuntimeError, whatever the render mode (what Gymnasium's OrderEnforcing
+        wrapper guards, kept by the env itself for the ids made without it)."""
+        if self._status is None:
+            raise RuntimeError("render() before reset()")
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
-        if self._status is None:
-            raise RuntimeError("render() before reset()")
         if self._renderer is None:
             from .render import PoseRenderer
             self._renderer = PoseRenderer()

@@ -659,6 +659,15 @@ def transition_buffer(buf, k, action):
 
 
 @njit(cache=True)
+def step_buffer(buf, k, action):
+    """:func:`transition_buffer`, returning ``(status, t, reward)`` of the record: what the
+    single env's ``step`` reads after the kernel, in the same compiled call (two
+    ``ndarray.item`` reads less per step in Python)."""
+    status = transition_buffer(buf, k, action)
+    return status, buf[B_OUT + O_T], buf[B_OUT + O_REWARD]
+
+
+@njit(cache=True)
 def start_record_buffer(buf) -> int:
     """:func:`start_record` on the episode buffer ``buf`` (``B_*``)."""
     return start_record(buf[B_X:B_P], buf[B_P:B_CFG], buf[B_CFG:B_ACC],
