@@ -68,6 +68,26 @@ def _env_loop_time(env, actions, repeats: int = 3, warm: bool = True) -> float:
     return _best_time(run, repeats)
 
 
+def _vec_loop_times(venv, actions, repeats: int = 3) -> tuple[float, float, float]:
+    """Best wall times (total, reset, steps) of ``reset(seed=0)`` and then stepping the
+    vector env ``venv`` through ``actions`` (drawn in advance), after one untimed run.
+    ``total`` is what :func:`_env_loop_time` measures (the reset and the steps of one
+    run; the best run's), ``reset`` and ``steps`` the best of each part on its own: the
+    reset of every row is Python, serial whatever ``parallel`` says, so it weighs on a
+    threads / serial ratio that times both."""
+    best = [float("inf")] * 3
+    for i in range(repeats + 1):
+        t0 = time.perf_counter()
+        venv.reset(seed=0)
+        t1 = time.perf_counter()
+        for a in actions:
+            venv.step(a)
+        t2 = time.perf_counter()
+        if i:  # the first run warms up: JIT caches, first-call checks
+            best = [min(b, t) for b, t in zip(best, (t2 - t0, t1 - t0, t2 - t1))]
+    return best[0], best[1], best[2]
+
+
 #: The accuracy-budgeted env of the ``*_fast_*`` figures (integration.stepping: budgeted,
 #: the lean step info): v0's task at the step chosen for 1 mm / 1e-6 rad over t_f.
 FAST_ENV = "prox_env/ProxOps-v2"
@@ -77,11 +97,15 @@ def bench_env(env_id: str = "prox_env/ProxOps-v0", *, steps: int = 20_000,
               num_envs: int = 256, vec_steps: int = 200, pendulum_steps: int = 20_000,
               fast_env_id: str = FAST_ENV, repeats: int = 3) -> dict:
     """Env steps per second at the default 1 s control period: the single env through
-    ``gym.make`` (default wrappers), today's (``env_id``) and the accuracy-budgeted one
-    (``fast_env_id``), Gymnasium's ``Pendulum-v1`` through the same loop, for scale (the
-    three timed in turn, ``repeats`` rounds, the best of each, so that their ratios come
-    from one stretch of the run), and the native vector env of each at ``num_envs``
-    (numba threads, and a serial loop for comparison). Actions are drawn in advance."""
+    ``gym.make`` (what it returns: Gymnasium's default wrappers on v0, the env itself on
+    v2), today's (``env_id``) and the accuracy-budgeted one (``fast_env_id``),
+    Gymnasium's ``Pendulum-v1`` through the same loop, for scale (the three timed in
+    turn, ``repeats`` rounds, the best of each, so that their ratios come from one
+    stretch of the run), and the native vector env of each at ``num_envs`` (numba
+    threads, and a serial loop for comparison): ``*_steps_per_s`` times a run of one
+    reset and ``vec_steps`` steps, ``*_stepping_steps_per_s`` the steps alone,
+    ``*_reset_ms`` the reset alone (:func:`_vec_loop_times`). Actions are drawn in
+    advance."""
     import gymnasium as gym
 
     import prox_env  # noqa: F401  (registers the ids)
@@ -108,10 +132,23 @@ def bench_env(env_id: str = "prox_env/ProxOps-v0", *, steps: int = 20_000,
             venv = gym.make_vec(vec_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
                                 parallel=parallel)
             a = rng.uniform(-1, 1, (vec_steps, num_envs, 6)).astype(np.float32)
-            figures[f"{prefix}{suffix}_steps_per_s"] = vec_steps * num_envs / _env_loop_time(venv, a)
+            total, reset, stepping = _vec_loop_times(venv, a)
+            figures[f"{prefix}{suffix}_steps_per_s"] = vec_steps * num_envs / total
+            figures[f"{prefix}{suffix}_stepping_steps_per_s"] = vec_steps * num_envs / stepping
+            figures[f"{prefix}{suffix}_reset_ms"] = reset * 1e3
             venv.close()
     single, fast = figures["env_steps_per_s"], figures["env_fast_steps_per_s"]
+    for prefix in ("vec_env", "vec_env_fast"):
+        figures[f"{prefix}_stepping_vs_serial"] = (
+            figures[f"{prefix}_stepping_steps_per_s"]
+            / figures[f"{prefix}_serial_stepping_steps_per_s"])
+        # the serial loop's time that is the reset of every row (Python, never threaded)
+        figures[f"{prefix}_serial_reset_share"] = (figures[f"{prefix}_serial_reset_ms"] / 1e3
+                                                   * figures[f"{prefix}_serial_steps_per_s"]
+                                                   / (vec_steps * num_envs))
     return {**figures,
+            "vec_env_vs_serial": (figures["vec_env_steps_per_s"]
+                                  / figures["vec_env_serial_steps_per_s"]),
             "vec_env_speedup": figures["vec_env_steps_per_s"] / single,
             "env_vs_pendulum": single / figures["pendulum_steps_per_s"],
             "env_fast_vs_pendulum": fast / figures["pendulum_steps_per_s"],
@@ -310,6 +347,20 @@ BENCH_UNITS = {
     "env_fast_speedup": "ratio ProxOps-v2 / ProxOps-v0, single env",
     "vec_env_fast_speedup": "ratio ProxOps-v2 vector env / its single env",
     "vec_env_fast_vs_serial": "ratio ProxOps-v2 vector env, threads / serial loop",
+    "vec_env_vs_serial": "ratio vector env, threads / serial loop",
+    "vec_env_stepping_steps_per_s": "env-steps/s, native vector env, N = 256, the steps "
+                                    "alone (the run's reset not timed)",
+    "vec_env_serial_stepping_steps_per_s": "the same, serial loop",
+    "vec_env_fast_stepping_steps_per_s": "the same, ProxOps-v2, numba threads",
+    "vec_env_fast_serial_stepping_steps_per_s": "the same, ProxOps-v2, serial loop",
+    "vec_env_stepping_vs_serial": "ratio vector env, threads / serial loop, the steps alone",
+    "vec_env_fast_stepping_vs_serial": "the same, ProxOps-v2",
+    "vec_env_reset_ms": "ms, one reset of the N = 256 rows (Python), threaded env",
+    "vec_env_serial_reset_ms": "the same, serial-loop env",
+    "vec_env_fast_reset_ms": "the same, ProxOps-v2, threaded env",
+    "vec_env_fast_serial_reset_ms": "the same, ProxOps-v2, serial-loop env",
+    "vec_env_serial_reset_share": "fraction of the serial loop's timed run that is its reset",
+    "vec_env_fast_serial_reset_share": "the same, ProxOps-v2",
     "env_options_default_steps_per_s": "steps/s, single env, the default (baseline of the "
                                        "two below, same run)",
     "env_navigation_steps_per_s": "steps/s, single env, navigation errors on (scale 1)",
