@@ -3,10 +3,14 @@ observation, reward), the info and observation copies; plus a cProfile of a step
 
 Usage (from the repository root)::
 
-    python tools/step_profile.py [--cpu] [ENV_ID ...]   # default: prox_env/ProxOps-v0 and -v2
+    python tools/step_profile.py [--cpu] [--vector] [ENV_ID ...]   # default: ProxOps-v0 and -v2
 
 ``--cpu`` times by the process's CPU time instead of the wall clock (for a shared,
-loaded machine: what other processes take is then not counted).
+loaded machine: what other processes take is then not counted). ``--vector`` adds the
+native vector env of each id at N = 256 (what ``prox-env bench``'s ``vec_env*`` figures
+time): one reset of every row, the batch kernel alone threaded and serial (per row), and
+the Python side of its ``step``; under ``--cpu`` the threaded kernel's figure is the CPU
+time of both threads (its excess over the serial one is the threads' overhead).
 
 Each figure is the best of several repeats (µs per step), random actions drawn in advance,
 the episode reset when it ends, as ``prox-env bench`` steps. Python parts are timed by
@@ -26,6 +30,7 @@ import time
 import timeit
 
 import gymnasium as gym
+import numba
 import numpy as np
 from numba import njit
 
@@ -115,6 +120,8 @@ HAS_SEGMENT = hasattr(kernel, "hold_segment")
 #: the scratch w), 9 (with the control instant k1 too, since the navigation errors).
 OBSERVE_ARGS = kernel._observe_state.py_func.__code__.co_argcount
 HAS_BUFFER = hasattr(kernel, "transition_buffer")
+#: The env's kernel call returns (status, t, reward) since issue 21's second round.
+HAS_STEP_BUFFER = hasattr(kernel, "step_buffer")
 
 
 def profile(env_id: str) -> dict:
@@ -171,12 +178,13 @@ def profile(env_id: str) -> dict:
         lambda: [env_setup.as_action(a, (6,)) for _ in range(m)], m, 5)
     if HAS_BUFFER:
         buf = env._buf.copy()
-        kernel.transition_buffer(buf, k, a)
+        kernel_call = kernel.step_buffer if HAS_STEP_BUFFER else kernel.transition_buffer
+        kernel_call(buf, k, a)
 
         def call():
             for _ in range(m):
                 buf[:] = env._buf
-                kernel.transition_buffer(buf, k, a)
+                kernel_call(buf, k, a)
 
         def restore_only():
             for _ in range(m):
@@ -222,10 +230,79 @@ def profile(env_id: str) -> dict:
     return fig
 
 
+def profile_vector(env_id: str, num_envs: int = 256, repeats: int = 30) -> dict:
+    """Where the time of one native vector env step of ``env_id`` goes (µs per vector
+    step of ``num_envs`` rows), and its reset's: printed and returned. The kernel is
+    timed from the same mid-episode rows every repeat (restored, the restore's time
+    subtracted), so the threaded and serial figures time the same work."""
+    rng = np.random.default_rng(2_000_001)
+
+    def make(parallel):
+        v = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                         parallel=parallel)
+        v.reset(seed=0)
+        return v
+
+    threaded, serial = make(True), make(False)
+    a = rng.uniform(-1, 1, (num_envs, 6)).astype(np.float32)
+    for v in (threaded, serial):
+        for _ in range(5):
+            v.step(a)
+    u = serial.unwrapped
+    names = ("_xs", "_ks", "_accs", "_obs", "_outs", "_status")
+    saved = {name: getattr(u, name).copy() for name in names}
+    active = np.ones(num_envs, dtype=bool)
+
+    def restore(w=u):
+        for name in names:
+            getattr(w, name)[...] = saved[name]
+        w._needs_reset[:] = False
+
+    def batch(fn):
+        restore()
+        fn(u._xs, u._ks, a, u._ps, u._cfg, u._accs, u._obs, u._outs, active, u._status)
+
+    def step(v):
+        restore(v.unwrapped)
+        v.step(a)
+
+    def best(fn):
+        return min(timeit.repeat(fn, number=1, repeat=repeats, timer=TIMER)) * 1e6
+
+    batch(kernel.transition_batch_parallel)
+    batch(kernel.transition_batch_serial)
+    fig = {"reset of every row": best(lambda: serial.reset(seed=0))}
+    for v in (threaded, serial):  # back to stepping state after the resets
+        v.reset(seed=0)
+        v.step(a)
+    rest = best(restore)
+    fig["kernel, threads (transition_batch_parallel)"] = best(
+        lambda: batch(kernel.transition_batch_parallel)) - rest
+    fig["kernel, serial loop (transition_batch_serial)"] = best(
+        lambda: batch(kernel.transition_batch_serial)) - rest
+    fig["step, threads"] = best(lambda: step(threaded)) - rest
+    fig["step, serial loop"] = best(lambda: step(serial)) - rest
+    fig["python side of step (serial step - serial kernel)"] = (
+        fig["step, serial loop"] - fig["kernel, serial loop (transition_batch_serial)"])
+    clock = "CPU time" if TIMER is time.process_time else "wall clock"
+    print(f"\n{env_id}, native vector env, N = {num_envs}: µs (best of {repeats}, {clock}; "
+          f"numba threads: {numba.get_num_threads()})")
+    for key, value in fig.items():
+        print(f"  {key:52s} ({value / num_envs:6.3f} per row) {value:9.1f}")
+    threaded.close()
+    serial.close()
+    return fig
+
+
 if __name__ == "__main__":
     args = sys.argv[1:]
     if "--cpu" in args:
         args.remove("--cpu")
         TIMER = time.process_time
+    vector = "--vector" in args
+    if vector:
+        args.remove("--vector")
     for env_id in args or ("prox_env/ProxOps-v0", "prox_env/ProxOps-v2"):
         profile(env_id)
+        if vector:
+            profile_vector(env_id)

@@ -213,7 +213,9 @@ class ProxOpsEnv(gym.Env, utils.EzPickle):
       above 0.1 rad, within 1 mm and 1e-6 rad of DOP853 over t_f in every case of
       `tools/integrator_accuracy.py budget`; docs/model.md §3.3), the separation checked on
       the same 0.1 s grid as v0; the lean step info (`info="lean"`). Its numbers agree
-      with v0's to the budget (not bit for bit); v0 and v1 are unchanged.
+      with v0's to the budget (not bit for bit); v0 and v1 are unchanged. `gym.make`
+      returns the env itself (no OrderEnforcing / PassiveEnvChecker wrapper: the env
+      refuses step() and render() before reset() on its own).
     * v1 (0.2.0): the action passes a first-order low-pass filter (`action_filter_s`,
       3 s) and the observation appends the filter state (19 entries); the residual ids
       add the action, scaled by `action_scale` (0.2), to AVFTC's command clipped to the
