@@ -189,14 +189,19 @@ class ProxOpsVectorEnv(VectorEnv):
                                self.setup.p_f, self._cfg, self._accs[i], truth)
 
     # ---------------------------------------------------------------- resets
-    def _draw_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None):
-        """(generator, its seed, conditions, navigation key) of row i's next episode,
-        without changing the row (the row's own generator is copied before drawing from
-        it)."""
+    def _draw_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None,
+                  keep_row: bool = True):
+        """(generator, its seed, conditions, navigation key) of row i's next episode;
+        ``keep_row``: without changing the row (its own generator is copied before drawing
+        from it; ``reset``, which draws every row before committing any). An autoreset
+        (``keep_row=False``) draws from the row's generator itself: the same draws, without
+        the copy (~50 µs a row, a sixth of an autoreset's Python)."""
         if seed is not None or self._rngs[i] is None:
             rng, rng_seed = seeding.np_random(seed)
-        else:
+        elif keep_row:
             rng, rng_seed = copy.deepcopy(self._rngs[i]), self._seeds[i]
+        else:
+            rng, rng_seed = self._rngs[i], self._seeds[i]
         key = navigation_key(rng) if self._cfg[C_NAV_ON] != 0.0 else None
         cond = sample_episode(rng, self.setup.scenario, self.setup.randomization, options,
                               fixed=self.setup.pinned)
@@ -215,7 +220,8 @@ class ProxOpsVectorEnv(VectorEnv):
                      self._accs[i])
 
     def _reset_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None) -> None:
-        self._commit_row(i, *self._draw_row(i, seed, options))
+        """Draw and commit row i's next episode at once (the autoresets of ``step``)."""
+        self._commit_row(i, *self._draw_row(i, seed, options, keep_row=False))
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None):
