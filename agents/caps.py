@@ -38,10 +38,10 @@ class CAPSPPO(PPO):
     * ``caps_sigma`` σ (> 0) of the spatial perturbation (normalised observation units).
     """
 
-    #: Arguments a resumed run takes from its config, not from the model file it resumes
-    #: (SB3 rebuilds the learning-rate schedule from the saved rate on load)
-    #: (``prox-env train --resume``: fine-tuning a plain PPO model with the CAPS terms).
-    RESUME_FROM_CONFIG = ("learning_rate", "caps_temporal", "caps_spatial", "caps_sigma")
+    #: Arguments a resumed run takes from its config, not from the model file it resumes,
+    #: beside the learning rate (``prox_env.agents.train.RESUME_FROM_CONFIG``):
+    #: ``prox-env train --resume`` fine-tuning a plain PPO model with the CAPS terms.
+    RESUME_FROM_CONFIG = ("caps_temporal", "caps_spatial", "caps_sigma")
 
     def __init__(self, *args, caps_temporal: float = 0.1, caps_spatial: float = 0.5,
                  caps_sigma: float = 0.05, **kwargs):

@@ -62,6 +62,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 import os
 import re
 import tempfile
@@ -535,6 +536,41 @@ def resume_objects(cls, cfg: AgentConfig) -> dict:
     return known
 
 
+#: Hyperparameters a resumed model takes from the config rather than from its file, for
+#: every algorithm (SB3's load keeps the saved values, and rebuilds the learning-rate
+#: schedule from the saved rate); a class adds its own in ``RESUME_FROM_CONFIG``
+#: (CAPSPPO: its smoothness terms).
+RESUME_FROM_CONFIG = ("learning_rate",)
+
+
+def resume_from_config(cls) -> tuple[str, ...]:
+    """The hyperparameters a resumed ``cls`` model takes from the config:
+    :data:`RESUME_FROM_CONFIG` and the class's own ``RESUME_FROM_CONFIG``."""
+    own = tuple(getattr(cls, "RESUME_FROM_CONFIG", ()))
+    return RESUME_FROM_CONFIG + tuple(k for k in own if k not in RESUME_FROM_CONFIG)
+
+
+def _check_kept_hyperparams(model, cfg: AgentConfig, applied: dict) -> None:
+    """Refuse a resume whose config sets a plain hyperparameter (a number, string or bool)
+    to another value than the resumed model keeps from its file: SB3's load would keep the
+    file's silently. Those the config sets anew (``applied``) are not checked."""
+    for key, want in cfg.hyperparams.items():
+        if key in applied or not isinstance(want, (bool, int, float, str)):
+            continue
+        have = getattr(model, key, None)
+        if not isinstance(have, (bool, int, float, str)) \
+                or isinstance(have, bool) != isinstance(want, bool) \
+                or isinstance(have, str) != isinstance(want, str):
+            continue  # not a plain value, or one SB3 turned into another kind ("auto")
+        same = (have == want if isinstance(want, (bool, str))
+                else math.isclose(float(have), float(want), rel_tol=1e-12, abs_tol=0.0))
+        if not same:
+            raise RunDirError(f"--resume: the config's {key} = {want!r} differs from the resumed "
+                              f"model's {have!r}, which a resume keeps; use the model's value "
+                              f"or train a new run (taken from the config on resume: "
+                              f"{', '.join(resume_from_config(type(model)))})")
+
+
 def _load_resume(cls, state: ResumeState, train_env, cfg: AgentConfig, out: Path, verbose: int):
     """The model of ``state`` on ``train_env``, with its normalisation statistics and
     replay buffer, none of them unpickled (module docstring)."""
@@ -547,8 +583,8 @@ def _load_resume(cls, state: ResumeState, train_env, cfg: AgentConfig, out: Path
     spec = state.run_dir / "env_spec.json"
     check_env_spec(spec if spec.is_file() else None, train_env)
     try:
-        # the class's own terms the config sets (CAPSPPO's λ_T, λ_S, σ), not the saved ones
-        overrides = {k: cfg.hyperparams[k] for k in getattr(cls, "RESUME_FROM_CONFIG", ())
+        # what the config sets anew on a resume (RESUME_FROM_CONFIG), not the saved values
+        overrides = {k: cfg.hyperparams[k] for k in resume_from_config(cls)
                      if k in cfg.hyperparams}
         model = load_sb3_zip(cls, state.model, env=train_env, known=resume_objects(cls, cfg),
                              device="cpu", tensorboard_log=str(out / "tb"), verbose=verbose,
@@ -558,6 +594,7 @@ def _load_resume(cls, state: ResumeState, train_env, cfg: AgentConfig, out: Path
     except Exception as exc:  # SB3 raises assorted errors for a wrong or corrupt file
         raise PolicyLoadError(f"cannot load {cfg.algo.upper()} model {state.model}: "
                               f"{files.shown(' '.join(str(exc).split()), 200)}") from exc
+    _check_kept_hyperparams(model, cfg, overrides)
     if model.num_timesteps != state.steps:
         raise RunDirError(f"{state.model} holds {model.num_timesteps:,} steps, not the "
                           f"{state.steps:,} its name or training.json says")

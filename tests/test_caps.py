@@ -135,3 +135,33 @@ def test_packaged_caps_configs_load(name):
     assert {"caps_temporal", "caps_spatial", "caps_sigma"} <= set(cfg.hyperparams)
     if name == "ppo_caps_off":
         assert cfg.hyperparams["caps_temporal"] == cfg.hyperparams["caps_spatial"] == 0.0
+
+
+def test_resume_takes_the_learning_rate_and_refuses_a_kept_hyperparameter(tmp_path):
+    """A plain ``--algo ppo --resume`` with a config of another learning rate trains at the
+    config's (SB3's load alone keeps the file's); a config that changes a hyperparameter the
+    resume keeps from the file (n_epochs) is refused in one line naming it, not ignored."""
+    import dataclasses
+
+    from prox_env.agents.config import load_agent_config
+    from prox_env.agents.train import RunDirError, train
+
+    def tiny(**hyper):
+        cfg = load_agent_config(algo="ppo")
+        return dataclasses.replace(
+            cfg, n_timesteps=128, n_envs=2, eval_freq=10**6, checkpoint_freq=10**6,
+            hyperparams={**cfg.hyperparams, "n_steps": 64, "batch_size": 64, "n_epochs": 1,
+                         **hyper},
+            policy_kwargs={**cfg.policy_kwargs, "net_arch": [16, 16]},
+            env_kwargs={**cfg.env_kwargs, "tf": 20.0})
+
+    train(tiny(learning_rate=3e-4), tmp_path / "plain", progress_bar=False)
+    model = train(tiny(learning_rate=2e-5), tmp_path / "lr", resume=tmp_path / "plain",
+                  timesteps=128, progress_bar=False)
+    assert model.learning_rate == pytest.approx(2e-5)
+    assert model.policy.optimizer.param_groups[0]["lr"] == pytest.approx(2e-5)
+    with pytest.raises(RunDirError, match=r"config's n_epochs = 3 differs from the resumed "
+                                          r"model's 1"):
+        train(tiny(n_epochs=3), tmp_path / "epochs", resume=tmp_path / "plain", timesteps=128,
+              progress_bar=False)
+    assert not (tmp_path / "epochs" / "model.zip").exists()
