@@ -74,7 +74,8 @@ class GuidanceOptions(Section):
     Until capture the policy's filtered action commands the force with full authority
     (f limits) and the torque is the base law's plus ``approach_torque_scale`` f limits;
     capture begins, for good, at the first control instant where ||a|| < ``capture_radius_m``
-    and ||nu_tilde|| < ``capture_speed_mps``, or at the latest at t_f - ``capture_lead_s``;
+    and ||nu_tilde|| < ``capture_speed_mps``, or where the arrival is too fast to brake
+    (``capture_brake_fraction``, off by default), or at the latest at t_f - ``capture_lead_s``;
     from then on the command is the residual law's, sat(u_law) + ``action_scale`` f limits.
     """
 
@@ -88,12 +89,15 @@ class GuidanceOptions(Section):
     capture_lead_s: float = 150.0
     #: Authority (fraction of the torque limit) of the policy's torque residual during the approach.
     approach_torque_scale: float = 0.2
+    #: Brake hand-over, a fraction beta of the nominal thrust acceleration a_max = force_max / m_nom: the base law also takes over at the first control instant where the stopping distance at beta a_max reaches the distance to the target pose, ||nu_tilde||^2 >= 2 beta a_max ||a|| (a fast arrival is handed over while there is room to brake); 0: off (``ProxOpsGuidance-v1``). In [0, 10].
+    capture_brake_fraction: float = 0.0
 
     def __post_init__(self) -> None:
         self._norm("capture_radius_m", real, (">=", 0.0), ("<=", 1e6))
         self._norm("capture_speed_mps", real, (">=", 0.0), ("<=", 1e3))
         self._norm("capture_lead_s", real, (">=", 0.0), ("<=", 1e7))
         self._norm("approach_torque_scale", real, (">=", 0.0), ("<=", 1e3))
+        self._norm("capture_brake_fraction", real, (">=", 0.0), ("<=", 10.0))
 
 
 @dataclass(frozen=True)
@@ -344,6 +348,8 @@ def make_setup(options: EnvOptions | None = None, **kwargs: Any) -> EnvSetup:
         capture_speed=0.0 if g is None else g.capture_speed_mps,
         capture_lead=0.0 if g is None else g.capture_lead_s,
         approach_torque_scale=0.0 if g is None else g.approach_torque_scale,
+        capture_brake=(0.0 if g is None else 2.0 * g.capture_brake_fraction
+                       * scen.actuators.force_max / scen.follower.mass_nominal),
         actuator_mode=float(ACTUATOR_MODES.index(scen.actuators.mode)),
         min_impulse_bit=scen.actuators.min_impulse_bit_Ns,
         pulse_quantum=scen.actuators.pulse_quantum_s,

@@ -92,6 +92,8 @@ C_CAPTURE_LEAD = CFG_LAYOUT.add("capture_lead", 1, "... or at the latest once t 
                                 "(s)")
 C_APPROACH_TORQUE_SCALE = CFG_LAYOUT.add("approach_torque_scale", 1, "torque residual's "
                                          "authority during the approach")
+C_CAPTURE_BRAKE = CFG_LAYOUT.add("capture_brake", 1, "... or once ||nu_tilde||^2 >= this x "
+                                 "||a|| (2 x the braking deceleration, m/s^2; 0: off)")
 # relative-navigation errors (scenario section ``navigation``, prox_env.task.navigation)
 C_NAV_ON = CFG_LAYOUT.add("nav_on", 1, "1: the policies read the measured state "
                           "(navigation errors), 0: the truth")
@@ -288,7 +290,10 @@ def _observe_state(x, t1, k1, p, cfg, acc, obs, out, w):
     tf = cfg[C_TF]
     if cfg[C_GUIDANCE] != 0.0 and acc[A_PHASE] == 0.0 and (
             (pos_m < cfg[C_CAPTURE_RADIUS] and vel_m < cfg[C_CAPTURE_SPEED])
-            or t1 >= tf - cfg[C_CAPTURE_LEAD]):
+            or t1 >= tf - cfg[C_CAPTURE_LEAD]
+            # the brake hand-over: the stopping distance at the braking deceleration
+            # (GuidanceOptions.capture_brake_fraction of the nominal thrust) reaches ||a||
+            or (cfg[C_CAPTURE_BRAKE] > 0.0 and vel_m * vel_m >= cfg[C_CAPTURE_BRAKE] * pos_m)):
         acc[A_PHASE] = 1.0  # capture: the base law flies from the next step on, for good
     encode_into(eta, xi_rel, max(tf - t1, 0.0) / tf, obs)
     law_status = law_command(int(cfg[C_LAW]), xm, t1, eta, xi_rel,
