@@ -116,6 +116,8 @@ def test_guidance_registered_pair():
 @pytest.mark.parametrize("kwargs, field", [
     ({"guidance": {"capture_radius_m": -1.0}}, "guidance.capture_radius_m"),
     ({"guidance": {"capture_lead_s": math.nan}}, "guidance.capture_lead_s"),
+    ({"guidance": {"capture_brake_fraction": -0.1}}, "guidance.capture_brake_fraction"),
+    ({"guidance": {"capture_brake_fraction": 11.0}}, "guidance.capture_brake_fraction"),
     ({"guidance": {"bogus": 1.0}}, "bogus"),
 ])
 def test_bad_guidance_options_name_the_field(kwargs, field):
@@ -180,3 +182,43 @@ def test_train_sets_the_progress_discount_from_gamma():
     assert with_progress_discount(pinned) == pinned
     residual = load_agent_config("residual", algo="ppo")  # no progress term
     assert with_progress_discount(residual) == residual
+
+
+def _brake_ratios(env, steps: int):
+    """||nu_tilde||^2 / (2 a_max ||a||) after each of ``steps`` steps of full thrust on one
+    body axis (the speed grows) and the phase then, a_max = force_max / m_nom from the
+    scenario."""
+    scen = env.unwrapped.scenario
+    a_max = scen.actuators.force_max / scen.follower.mass_nominal
+    obs, _ = env.reset()
+    ratios, phases = [], []
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0]))
+        ratios.append(info["vel_err_mps"] ** 2 / (2.0 * a_max * info["pos_err_m"]))
+        phases.append(obs[OBS_SIZE + 12])
+        assert not (term or trunc)
+    return np.array(ratios), np.array(phases)
+
+
+def test_brake_hand_over_at_the_first_instant_the_stopping_distance_reaches_the_distance():
+    """capture_brake_fraction beta: the phase flips at the end of the first step whose
+    ||nu||^2 >= 2 beta a_max ||a|| (the ratio computed here from the step's info and the
+    scenario's limits), not before, and sticks; 0 (the default) never fires."""
+    base = dict(randomization=None, **prox_env.REGISTERED_TIMING)
+    off = {"capture_lead_s": 0.0, "capture_radius_m": 0.0}
+    ratios, phases = _brake_ratios(GuidanceProxOpsEnv(**base, guidance=off), 120)
+    assert np.all(phases == 0.0)
+    k = 60 + int(np.argmax(ratios[60:100]))  # a step well inside the window
+    beta = float(ratios[k]) * (1.0 - 1e-9)  # (below it by far more than the rounding)
+    first = int(np.argmax(ratios >= beta))  # the first step reaching it (k or earlier)
+    assert 0 < first <= k
+    env = GuidanceProxOpsEnv(**base, guidance={**off, "capture_brake_fraction": beta})
+    ratios_b, phases_b = _brake_ratios(env, first + 5)
+    # identical until the hand-over (the rule changes nothing before it fires) ...
+    np.testing.assert_array_equal(ratios_b[:first + 1], ratios[:first + 1])
+    # ... which happens after exactly that step, for good
+    assert np.all(phases_b[:first] == 0.0) and np.all(phases_b[first:] == 1.0)
+    # a fraction just above the largest ratio reached never fires
+    env = GuidanceProxOpsEnv(**base, guidance={**off, "capture_brake_fraction":
+                                               float(ratios[:first + 5].max()) * 1.001})
+    assert np.all(_brake_ratios(env, first + 5)[1] == 0.0)
