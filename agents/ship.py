@@ -115,11 +115,30 @@ def ship_capture(agent_folder, dest) -> Path:
     return out
 
 
-def ship(run_dir, dest, final: bool = False, capture=None) -> Path:
+def retarget_env_spec(run_dir, env_id: str) -> dict:
+    """The ``env_spec.json`` record of the run ``run_dir`` for another registered id
+    ``env_id`` (:func:`~.envs.env_spec_record` with the run's env kwargs): a model trained on
+    one guidance env and shipped for a sibling that differs only in its hand-over rules
+    (e.g. ``ProxOpsGuidance-v1`` -> ``-v2``). The observation layout and the action shape
+    must be the run's (else ``ValueError``, naming what differs)."""
+    from .envs import check_task_id, env_spec_record
+    check_task_id(env_id, "--env-id")
+    old = files.read_json(Path(run_dir) / "env_spec.json")
+    new = env_spec_record(env_id, dict(old.get("env_kwargs") or {}))
+    for key in ("observation_layout", "action_shape"):
+        if new[key] != old.get(key):
+            raise ValueError(f"--env-id {env_id}: its {key} is not the run's "
+                             f"({old.get('env_id')}); a model ships only for an env it can fly")
+    return new
+
+
+def ship(run_dir, dest, final: bool = False, capture=None, env_id: str | None = None) -> Path:
     """Copy the deliverables of ``run_dir`` into ``dest`` (module docstring); with
     ``capture`` (a shipped agent's folder) also that agent as the capture network
-    (:func:`ship_capture`); returns ``dest``."""
+    (:func:`ship_capture`); with ``env_id``, the env spec names that id instead of the
+    run's (:func:`retarget_env_spec`); returns ``dest``."""
     run, dest = Path(run_dir), Path(dest)
+    spec = None if env_id is None else retarget_env_spec(run, env_id)
     src = run if final else run / "best"
     model = src / ("model.zip" if final else "best_model.zip")
     if not model.is_file():
@@ -141,6 +160,9 @@ def ship(run_dir, dest, final: bool = False, capture=None) -> Path:
     # a run folder of behaviour cloning alone (prox_env.agents.warmstart) has no
     # evaluation history: nothing says when it beat AVFTC's selection return
     info["time_to_beat_avftc"] = time_to_beat(run) if history.is_file() else None
+    if spec is not None:
+        files.write_json(dest / "env_spec.json", spec)
+        info["trained_on"] = files.read_json(run / "env_spec.json").get("env_id")
     if capture is not None:
         ship_capture(capture, dest)
         info["capture_agent"] = str(capture)
@@ -183,8 +205,12 @@ def main(argv=None) -> int:
     parser.add_argument("--capture", metavar="AGENT_FOLDER", default=None,
                         help="a shipped agent's folder that flies the capture phase of a "
                              "guidance agent (copied into DEST/capture/)")
+    parser.add_argument("--env-id", default=None,
+                        help="ship for this registered id instead of the run's (same "
+                             "observation layout and action shape, e.g. a guidance env "
+                             "with other hand-over rules)")
     args = parser.parse_args(argv)
-    print(f"shipped to {ship(args.run_dir, args.dest, final=args.final, capture=args.capture)}")
+    print(f"shipped to {ship(args.run_dir, args.dest, final=args.final, capture=args.capture, env_id=args.env_id)}")
     return 0
 
 

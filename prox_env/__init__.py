@@ -13,7 +13,8 @@ themselves load on first ``gymnasium.make``):
   control on AVFTC (:mod:`prox_env.baselines.residual`);
 * ``prox_env/ProxOpsGuidance-v1``, ``prox_env/ProxOpsGuidancePaper-v1``: the policy flies
   the approach's force, AVFTC the attitude and the capture
-  (:mod:`prox_env.baselines.guidance`).
+  (:mod:`prox_env.baselines.guidance`); ``-v2`` (and ``ProxOpsGuidancePaper-v2``): the same
+  with the brake hand-over (``GuidanceOptions.capture_brake_fraction``).
 
 Both have a native vector implementation (``gymnasium.make_vec``). In a process
 that has not imported prox_env (e.g. a subprocess worker), use the id
@@ -90,6 +91,14 @@ _register_pair("ProxOpsResidual", "v1", ("prox_env.baselines.residual:ResidualPr
 # t_f - 150 s); the observation adds phase, time left, t_f and the leader's rate (31).
 _register_pair("ProxOpsGuidance", "v1", ("prox_env.baselines.guidance:GuidanceProxOpsEnv",
                                          "prox_env.baselines.guidance:GuidanceProxOpsVectorEnv"))
+#: v2's brake hand-over (``GuidanceOptions.capture_brake_fraction``): the base law also takes
+#: over once the stopping distance at this fraction of the nominal thrust reaches ||a||
+#: (chosen on analysis seeds 2,000,000+ with the v1 clone, agents/models/README.md).
+GUIDANCE_V2_BRAKE_FRACTION = 0.8
+# v2: v1 with the brake hand-over, so that a fast arrival is handed over with room to brake
+_register_pair("ProxOpsGuidance", "v2", ("prox_env.baselines.guidance:GuidanceProxOpsEnv",
+                                         "prox_env.baselines.guidance:GuidanceProxOpsVectorEnv"),
+               {"guidance": {"capture_brake_fraction": GUIDANCE_V2_BRAKE_FRACTION}})
 
 # v0, v1 and v2 are all maintained (v1 is not a fix of v0 but a different action path and
 # observation, v2 v0's task at another integration step): gymnasium's "v0 is out of date"

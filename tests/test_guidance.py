@@ -113,6 +113,17 @@ def test_guidance_registered_pair():
     assert env.unwrapped.options.randomization is None
 
 
+def test_guidance_v2_is_v1_with_the_brake_hand_over():
+    for suffix in ("", "Paper"):
+        v1 = gym.make(f"prox_env/ProxOpsGuidance{suffix}-v1").unwrapped.options
+        v2 = gym.make(f"prox_env/ProxOpsGuidance{suffix}-v2").unwrapped.options
+        assert v2.guidance == GuidanceOptions(
+            capture_brake_fraction=prox_env.GUIDANCE_V2_BRAKE_FRACTION)
+        assert v1.guidance == GuidanceOptions() and v1.guidance.capture_brake_fraction == 0.0
+        assert {k: v for k, v in vars(v1).items() if k != "guidance"} == \
+            {k: v for k, v in vars(v2).items() if k != "guidance"}
+
+
 @pytest.mark.parametrize("kwargs, field", [
     ({"guidance": {"capture_radius_m": -1.0}}, "guidance.capture_radius_m"),
     ({"guidance": {"capture_lead_s": math.nan}}, "guidance.capture_lead_s"),

@@ -155,3 +155,25 @@ def test_a_capture_env_spec_naming_a_module_env_id_is_refused_without_importing_
         assert module not in sys.modules
     finally:
         sys.path.remove(str(tmp_path))
+
+
+def test_a_run_ships_for_a_sibling_guidance_id_with_the_same_spaces(tmp_path):
+    """``ship(..., env_id=)`` writes the env spec of the other id (its interface: v2's brake
+    hand-over) and refuses an id whose observation layout is not the run's."""
+    from prox_env.agents.policies import SHIPPED_MODELS, Policy
+    from prox_env.agents.ship import ship
+    from prox_env.files import read_json
+    if not (SHIPPED_MODELS / "guidance").is_dir():
+        pytest.skip("no shipped guidance agent")
+    out = ship(SHIPPED_MODELS / "guidance", tmp_path / "g2", final=True,
+               env_id="prox_env/ProxOpsGuidance-v2")
+    spec = read_json(out / "env_spec.json")
+    assert spec["env_id"] == "prox_env/ProxOpsGuidance-v2"
+    assert spec["interface"]["guidance"] == {
+        "capture_brake_fraction": prox_env.GUIDANCE_V2_BRAKE_FRACTION}
+    env = Policy.parse(f"rlpd:{out}").make_env("prox_env/ProxOps-v0")
+    assert env.unwrapped.options.guidance.capture_brake_fraction == \
+        prox_env.GUIDANCE_V2_BRAKE_FRACTION
+    with pytest.raises(ValueError, match="observation_layout is not the run's"):
+        ship(SHIPPED_MODELS / "guidance", tmp_path / "r", final=True,
+             env_id="prox_env/ProxOpsResidual-v1")
