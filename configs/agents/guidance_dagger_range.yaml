@@ -5,7 +5,7 @@
 # factor 0.5-2.5 (chunk c0..c5, 4 episodes each; the commands are in agents/models/README.md),
 # labelled by the same MPC (arrival at t_f - 150 s). Dataset folders relative to the
 # working directory (a demos/ folder there):
-#   python -m prox_env.agents.warmstart --config guidance_dagger_range --out runs/bcg11  (bcg10: without the gr2_* datasets)
+#   python -m prox_env.agents.warmstart --config guidance_dagger_range --out runs/bcg12  (bcg10: gr1 only, bcg11: gr1-gr2)
 prox_env/ProxOpsGuidance-v1:
   n_timesteps: 40000
   policy: MlpPolicy
@@ -88,6 +88,12 @@ prox_env:
     - demos/prox_env/ProxOpsGuidance-v1/gr2_c3-v0
     - demos/prox_env/ProxOpsGuidance-v1/gr2_c4-v0
     - demos/prox_env/ProxOpsGuidance-v1/gr2_c5-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c3-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c4-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c5-v0
     epochs: 40
     batch_size: 1024
     learning_rate: 0.001
