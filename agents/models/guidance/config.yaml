@@ -76,6 +76,24 @@ prox_env:
     - demos/prox_env/ProxOpsGuidance-v1/dag8_c0-v0
     - demos/prox_env/ProxOpsGuidance-v1/dag8_c1-v0
     - demos/prox_env/ProxOpsGuidance-v1/dag8_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr1_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr1_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr1_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr1_c3-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr1_c4-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr1_c5-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr2_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr2_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr2_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr2_c3-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr2_c4-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr2_c5-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c3-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c4-v0
+    - demos/prox_env/ProxOpsGuidance-v1/gr3_c5-v0
     epochs: 40
     batch_size: 1024
     learning_rate: 0.001
