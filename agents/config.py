@@ -313,6 +313,17 @@ class AgentConfig:
     #: (16 rows of the guidance env): 285 steps/s with threads, 2,160 with one; the rows and
     #: their numbers are the same either way.
     env_parallel: bool | None = None
+    #: Guidance env only: the folder of a capture agent (a shipped or run folder of an agent
+    #: of the env's residual law, e.g. ``agents/models/residual``) that flies every episode
+    #: from the capture on inside the step that reaches it, so the trained policy flies the
+    #: approach alone and the hand-over transition carries the discounted return of the rest
+    #: (an option / semi-MDP step: :class:`~prox_env.agents.rlpd.CaptureOption`); needs
+    #: ``vec_env: dummy``. None: the policy flies the whole episode.
+    capture_option: str | None = None
+    #: A run or model folder whose actor (and observation statistics) the new model starts
+    #: from instead of a random one (an off-policy algorithm with the same actor layout:
+    #: :func:`~prox_env.agents.rlpd.init_actor_from`); None: none.
+    init_actor: str | None = None
 
     @property
     def normalizes(self) -> bool:
@@ -359,6 +370,13 @@ class AgentConfig:
         if self.warm_start is not None:
             from .warmstart import check_warm_start
             check_warm_start(self.warm_start)
+        for key in ("capture_option", "init_actor"):
+            value = getattr(self, key)
+            if value is not None and (not isinstance(value, str) or not value.strip()):
+                raise AgentConfigError(f"{key} must be null or a folder, got {value!r}")
+        if self.capture_option is not None and self.vec_env != "dummy":
+            raise AgentConfigError(f"capture_option needs vec_env: dummy (it steps each env "
+                                   f"alone), got vec_env {self.vec_env!r}")
         if self.normalize not in (False, None) and not isinstance(self.normalize, dict):
             raise AgentConfigError(f"normalize must be a mapping of VecNormalize arguments "
                                    f"or false, got {self.normalize!r}")
@@ -425,6 +443,9 @@ class AgentConfig:
             own["warm_start"] = self.warm_start
         if self.env_parallel is not None:
             own["env_parallel"] = self.env_parallel
+        for key in ("capture_option", "init_actor"):
+            if getattr(self, key) is not None:
+                own[key] = getattr(self, key)
         return {self.env_id: section, OWN_SECTION: own}
 
 

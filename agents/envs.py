@@ -128,7 +128,8 @@ def make_training_env(cfg: AgentConfig):
             raise ValueError("env_variants need vec_env: native")
         vec_cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
         venv = make_vec_env(importable_id(cfg.env_id), n_envs=cfg.n_envs, seed=cfg.seed,
-                            vec_env_cls=vec_cls, env_kwargs=cfg.env_kwargs)
+                            vec_env_cls=vec_cls, env_kwargs=cfg.env_kwargs,
+                            **_option_wrapper(cfg, cfg.hyperparams.get("gamma", 0.99)))
     return _normalize(venv, cfg, training=True)
 
 
@@ -234,6 +235,16 @@ def importable_id(env_id: str) -> str:
     return f"prox_env:{env_id}" if env_id.startswith("prox_env/") else env_id
 
 
+def _option_wrapper(cfg: AgentConfig, discount: float) -> dict:
+    """make_vec_env's ``wrapper_class`` for ``cfg.capture_option`` (the capture phase flown
+    by that agent inside one step, returns discounted by ``discount``), or nothing."""
+    if cfg.capture_option is None:
+        return {}
+    from .rlpd import wrap_capture_option
+    spec = cfg.capture_option
+    return {"wrapper_class": lambda env: wrap_capture_option(env, spec, discount)}
+
+
 def make_eval_env(cfg: AgentConfig):
     """One evaluation env (``cfg.eval_env_id``) wrapped like the training env (so that
     EvalCallback can sync the normalisation statistics), with frozen statistics and raw
@@ -249,7 +260,8 @@ def make_eval_env(cfg: AgentConfig):
     if cfg.vec_env == "native":  # VecNormalize(VecMonitor(vector env))
         venv = VecMonitor(DummyVecEnv([lambda: gym.make(cfg.eval_env_id, **kwargs)]))
     else:  # VecNormalize(DummyVecEnv/SubprocVecEnv(Monitor(env)))
-        venv = DummyVecEnv([lambda: Monitor(gym.make(cfg.eval_env_id, **kwargs))])
+        wrap = _option_wrapper(cfg, 1.0).get("wrapper_class", lambda env: env)
+        venv = DummyVecEnv([lambda: wrap(Monitor(gym.make(cfg.eval_env_id, **kwargs)))])
     return _normalize(venv, cfg, training=False)
 
 

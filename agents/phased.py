@@ -108,18 +108,16 @@ def capture_folder(model_path) -> Path | None:
     return sub if (sub / "policy.json").is_file() else None
 
 
-def phased_or_plain(policy, model_path, env, name: str):
-    """``policy`` (an :class:`~prox_env.agents.policies.SB3Policy`) itself, or, when its
-    folder holds a capture agent, the :class:`PhasedPolicy` of the two (checked against
-    ``env``, the env it flies: a single env or a native vector env)."""
-    folder = capture_folder(model_path)
-    if folder is None:
-        return policy
+def load_capture_agent(folder, env, name: str):
+    """(the capture agent of ``folder`` as an :class:`~prox_env.agents.policies.SB3Policy`,
+    the observation entries it sees, the index of the phase entry), checked against
+    ``env`` (a single env or a native vector env) by :func:`check_capture_agent`."""
     from prox_env.files import read_json
 
     from .demos import interface_of
     from .envs import _prox_env_of, observation_layout_of
     from .policies import SB3Policy, load_model, saved_algo
+    folder = Path(folder)
     record = read_json(folder / "env_spec.json")
     if not isinstance(record, dict) or not isinstance(record.get("env_id"), str):
         raise ValueError(f"capture agent {folder}: its env_spec.json names no env id")
@@ -129,5 +127,15 @@ def phased_or_plain(policy, model_path, env, name: str):
                                          interface_of(_prox_env_of(env).setup))
     algo = saved_algo(folder / "policy.json")
     model, stats = load_model(algo, folder)
-    return PhasedPolicy(policy, SB3Policy(model, stats, name=f"{name} (capture)"), entries,
-                        phase, name=name)
+    return SB3Policy(model, stats, name=f"{name} (capture)"), entries, phase
+
+
+def phased_or_plain(policy, model_path, env, name: str):
+    """``policy`` (an :class:`~prox_env.agents.policies.SB3Policy`) itself, or, when its
+    folder holds a capture agent, the :class:`PhasedPolicy` of the two (checked against
+    ``env``, the env it flies: a single env or a native vector env)."""
+    folder = capture_folder(model_path)
+    if folder is None:
+        return policy
+    capture, entries, phase = load_capture_agent(folder, env, name)
+    return PhasedPolicy(policy, capture, entries, phase, name=name)

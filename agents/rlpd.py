@@ -36,6 +36,8 @@ The saved model is an SB3 SAC zip whose policy class is :class:`RLPDPolicy`
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
@@ -216,14 +218,21 @@ class RLPD(SAC):
     # ------------------------------------------------------------------ demonstrations
     def load_demonstrations(self) -> Transitions | None:
         """Fill the replay buffer's demonstration part from ``demo_datasets`` (rewards of
-        the training env's reward weights), unless it holds them already."""
+        the training env's reward weights), unless it holds them already; on a
+        :class:`CaptureOption` env, as that env gives them (:func:`option_demo_transitions`)."""
         buffer = self.replay_buffer
         if not self.demo_datasets or not isinstance(buffer, DemoMixReplayBuffer):
             return None
         if buffer.demo is not None:
             return buffer.demo
-        demo = demo_transitions(self.demo_datasets, training_env_setup(self.env),
-                                observation_shape=self.observation_space.shape)
+        option = capture_option_of(self.env)
+        if option is not None:  # the approach's transitions, the capture as one option step
+            demo = option_demo_transitions(self.demo_datasets, training_env_setup(self.env),
+                                           option[0], option[1],
+                                           observation_shape=self.observation_space.shape)
+        else:
+            demo = demo_transitions(self.demo_datasets, training_env_setup(self.env),
+                                    observation_shape=self.observation_space.shape)
         buffer.set_demonstrations(demo)
         if self.verbose:
             print(f"RLPD: {demo.episodes} demonstration episodes ({len(demo):,} transitions)")
@@ -327,3 +336,198 @@ class RLPD(SAC):
             self.logger.record("train/bc_loss", np.mean(bc_losses))
         if ent_coef_losses:
             self.logger.record("train/ent_coef_loss", np.mean(ent_coef_losses))
+
+
+# ---------------------------------------------------------------------------------------
+# The capture phase as an option: the policy flies the approach, a capture agent the rest
+# ---------------------------------------------------------------------------------------
+
+#: Observation value above which the guidance env's phase entry says capture has begun
+#: (the entry is 0 in the approach and 1 from capture on; :mod:`.phased`).
+PHASE_THRESHOLD = 0.5
+
+
+def capture_agent_folder(spec: str):
+    """The folder of a capture agent: ``spec`` itself if it is a folder with a
+    ``policy.json``, else the shipped agent of that name (``agents/models/<spec>``);
+    a ValueError naming ``spec`` otherwise."""
+    from pathlib import Path
+
+    from .policies import SHIPPED_MODELS
+    for folder in (Path(spec), SHIPPED_MODELS / str(spec)):
+        if (folder / "policy.json").is_file():
+            return folder
+    raise ValueError(f"capture_option {spec!r}: no agent folder (a folder with policy.json, "
+                     f"or a shipped agent's name)")
+
+
+def _capture_option_class():
+    import gymnasium as gym
+
+    class CaptureOption(gym.Wrapper):
+        """A guidance env whose capture phase is one option (semi-MDP) step.
+
+        The wrapped env's step that enters the capture phase (its observation's phase entry
+        turns 1) does not return: the capture agent (``capture``, a residual agent on the
+        env's residual law, :func:`~prox_env.agents.phased.load_capture_agent`) flies the
+        env from there to the episode's end inside that step, and the step returns the
+        episode's last observation, the return ``r_0 + discount r_1 + discount² r_2 + ...``
+        of the rest of the episode (``r_0`` the step's own reward) and ``terminated``
+        (the episode has ended: nothing follows, so no bootstrap), with ``info`` of the last
+        inner step plus ``option_steps`` (the steps the capture agent flew). Steps before
+        the capture are the env's. With ``discount`` the learner's γ the critic learns the
+        value of the hand-over state under the capture agent; with 1 the return is the
+        episode's (evaluation). A Monitor inside the wrapper records the undiscounted
+        episode and every step."""
+
+        def __init__(self, env, capture, capture_entries: int, phase_index: int,
+                     discount: float, folder: str = ""):
+            super().__init__(env)
+            if not 0.0 < float(discount) <= 1.0:
+                raise ValueError(f"capture option: discount must be in (0, 1], got {discount!r}")
+            self.capture, self.capture_entries = capture, int(capture_entries)
+            self.phase_index, self.discount = int(phase_index), float(discount)
+            self.capture_folder = str(folder)
+
+        def step(self, action):
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            if terminated or truncated or obs[self.phase_index] <= PHASE_THRESHOLD:
+                return obs, reward, terminated, truncated, info
+            total, weight, steps = float(reward), 1.0, 0
+            while not (terminated or truncated):
+                act, _ = self.capture.predict(obs[:self.capture_entries], deterministic=True)
+                obs, reward, terminated, truncated, info = self.env.step(act)
+                weight *= self.discount
+                total += weight * float(reward)
+                steps += 1
+            info = {**info, "option_steps": steps}
+            return obs, total, True, False, info
+
+    return CaptureOption
+
+
+_CAPTURE_OPTION = None
+
+
+def capture_option_class():
+    """The :class:`CaptureOption` wrapper class (one class object per process)."""
+    global _CAPTURE_OPTION
+    if _CAPTURE_OPTION is None:
+        _CAPTURE_OPTION = _capture_option_class()
+    return _CAPTURE_OPTION
+
+
+def wrap_capture_option(env, spec: str, discount: float):
+    """``env`` (a guidance env, possibly under a Monitor) in a :class:`CaptureOption`
+    with the capture agent of ``spec`` (:func:`capture_agent_folder`)."""
+    from .phased import load_capture_agent
+    folder = capture_agent_folder(spec)
+    capture, entries, phase = load_capture_agent(folder, env, str(folder))
+    return capture_option_class()(env, capture, entries, phase, discount, folder=str(folder))
+
+
+def capture_option_of(venv):
+    """(capture agent folder, discount) of a VecEnv stack over CaptureOption envs, or None."""
+    try:
+        if not venv.env_is_wrapped(capture_option_class())[0]:
+            return None
+        return venv.get_attr("capture_folder")[0], float(venv.get_attr("discount")[0])
+    except (AttributeError, IndexError, TypeError):
+        return None
+
+
+def option_demo_transitions(datasets, setup, capture_spec: str, discount: float, *,
+                            observation_shape=None) -> Transitions:
+    """The approach transitions of the Minari ``datasets`` as a :class:`CaptureOption`
+    env of the training reward gives them: each episode's actions are replayed from its
+    seed on the env it was recorded on (with ``setup``'s reward weights, which must have
+    the training env's interface) until the step that reaches capture; that step is the
+    option step (the capture agent of ``capture_spec`` flies the rest, its return
+    discounted by ``discount``), and the recorded actions after it are not used. A replay
+    whose observations differ from the recorded ones raises ValueError."""
+    import dataclasses
+    import json
+
+    import gymnasium as gym
+
+    import prox_env  # noqa: F401  (registers the ids)
+
+    from .demos import REPLAY_OBS_TOLERANCE, DemoError, interface_of, load_demos
+    from .envs import check_task_id
+    obs, nxt, act, rew, done, episodes = [], [], [], [], [], 0
+    rw = dataclasses.asdict(setup.options.reward_weights)
+    for path in datasets:
+        ds = load_demos(Path(path))
+        meta = ds.storage.metadata
+        env_id = check_task_id(meta.get("prox_env_env_id"),
+                               f"demonstrations {path}: prox_env_env_id")
+        kwargs = json.loads(meta.get("prox_env_env_kwargs") or "{}")
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"demonstrations {path}: prox_env_env_kwargs must be a JSON object")
+        first_seed = int(np.asarray(meta.get("prox_env_seeds"))[0])
+        env = wrap_capture_option(gym.make(env_id, **{**kwargs, "reward_weights": rw}),
+                                  capture_spec, discount)
+        try:
+            recorded, wanted = interface_of(env.unwrapped.setup), interface_of(setup)
+            if recorded != wanted:
+                diff = ", ".join(f"{k} {recorded[k]!r} (training env: {wanted[k]!r})"
+                                 for k in recorded if recorded[k] != wanted[k])
+                raise DemoError(f"{path}: recorded on an env with another interface: {diff}")
+            for ep in ds.iterate_episodes():
+                o_rec = np.asarray(ep.observations, dtype=np.float32)
+                a_rec = np.clip(np.asarray(ep.actions, dtype=np.float32), -1.0, 1.0)
+                if observation_shape is not None and \
+                        tuple(o_rec.shape[1:]) != tuple(observation_shape):
+                    raise DemoError(f"{path}: observations of shape {o_rec.shape[1:]}, the "
+                                    f"training env's {tuple(observation_shape)}")
+                seed = next(iter(ds.storage.get_episode_metadata([ep.id]))).get("seed")
+                seed = first_seed + int(ep.id) if seed is None else int(seed)
+                o, _ = env.reset(seed=seed)
+                for k, a in enumerate(a_rec):
+                    if np.max(np.abs(o - o_rec[k])) > REPLAY_OBS_TOLERANCE:
+                        raise ValueError(f"{path}: episode {ep.id} (seed {seed}) replays to "
+                                         f"another observation at step {k}")
+                    o2, r, term, trunc, _ = env.step(a)
+                    obs.append(o)
+                    act.append(a)
+                    rew.append(r)
+                    nxt.append(o2)
+                    done.append(float(term or trunc))
+                    o = o2
+                    if term or trunc:
+                        break
+                episodes += 1
+        finally:
+            env.close()
+    n = len(rew)
+    observations = np.asarray(obs, dtype=np.float32)
+    actions = np.asarray(act, dtype=np.float32)
+    return Transitions(observations, np.asarray(nxt, dtype=np.float32), actions,
+                       np.asarray(rew, dtype=np.float32), np.asarray(done, dtype=np.float32),
+                       np.zeros(n, dtype=np.float32), actions.copy(), episodes)
+
+
+def init_actor_from(model, train_env, source) -> dict:
+    """Start ``model`` (SAC / RLPD) from the actor of the run or model folder ``source``
+    (its ``model.zip``, same actor layout) and its observation statistics
+    (``vecnormalize.json``, applied to ``train_env`` when it normalises); the critics stay
+    as built. Returns what was copied (for training.json)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from .serialization import load_sb3_zip, load_stats
+    folder = Path(source)
+    zip_path = folder / "model.zip"
+    if not zip_path.is_file():
+        raise ValueError(f"init_actor {source}: no model.zip there")
+    src = load_sb3_zip(type(model), zip_path, device="cpu")
+    mine, theirs = model.actor.state_dict(), src.actor.state_dict()
+    if set(mine) != set(theirs) or any(mine[k].shape != theirs[k].shape for k in mine):
+        raise ValueError(f"init_actor {source}: its actor's layout is not this model's")
+    model.actor.load_state_dict(theirs)
+    stats_path = folder / "vecnormalize.json"
+    if isinstance(train_env, VecNormalize) and train_env.norm_obs:
+        if not stats_path.is_file():
+            raise ValueError(f"init_actor {source}: no vecnormalize.json for the actor's "
+                             "observation statistics")
+        load_stats(stats_path).apply_to(train_env)
+    return {"init_actor": str(folder), "observation_statistics": stats_path.is_file()}

@@ -657,6 +657,9 @@ def train(cfg: AgentConfig, out_dir=None, *, resume=None, timesteps: int | None 
                         tensorboard_log=str(out / "tb"), seed=cfg.seed, verbose=verbose,
                         device="cpu", **cfg.hyperparams)
         warm = None
+        if state is None and cfg.init_actor is not None:
+            from .rlpd import init_actor_from
+            warm = init_actor_from(model, train_env, cfg.init_actor)
         if state is None and cfg.warm_start is not None:
             from .warmstart import warm_start
             warm = warm_start(model, train_env, cfg.warm_start, seed=cfg.seed)

@@ -1,0 +1,130 @@
+"""The capture phase as one option step (agents/rlpd.py ``CaptureOption``,
+``option_demo_transitions``) and the actor start of ``init_actor``: checked against the
+same episode flown step by step by the shipped guidance pair (PhasedPolicy)."""
+
+import numpy as np
+import pytest
+
+import prox_env  # noqa: F401
+
+pytest.importorskip("stable_baselines3")
+torch = pytest.importorskip("torch")
+gym = pytest.importorskip("gymnasium")
+
+from prox_env.agents.policies import SHIPPED_MODELS  # noqa: E402
+
+SEED = 2_000_040  # analysis seeds
+GAMMA = 0.995
+ENV = "prox_env/ProxOpsGuidance-v1"
+KWARGS = {"control_period": 1.0, "reward_weights": {"fuel": 1.0}}
+
+needs_guidance = pytest.mark.skipif(not (SHIPPED_MODELS / "guidance" / "capture").is_dir(),
+                                    reason="no shipped guidance agent")
+
+
+def _flown_step_by_step(seed):
+    """The shipped guidance pair on one episode: (observations, rewards, index of the
+    first step whose observation is in the capture phase, its approach network)."""
+    from prox_env.agents.policies import Policy
+    policy = Policy.parse("guidance")
+    env = gym.make(ENV, **KWARGS)
+    flown = policy.single(env)
+    obs, _ = env.reset(seed=seed)
+    observations, rewards, done = [obs], [], False
+    while not done:
+        obs, r, term, trunc, _ = env.step(flown.predict(obs)[0])
+        observations.append(obs)
+        rewards.append(r)
+        done = term or trunc
+    observations = np.asarray(observations)
+    phase = observations[:, 25] > 0.5
+    return observations, np.asarray(rewards), int(np.argmax(phase)), flown.approach
+
+
+@needs_guidance
+@pytest.mark.slow
+def test_the_option_step_returns_the_discounted_rest_of_the_episode():
+    """Flying the approach network through CaptureOption gives the same approach steps as
+    the pair flying step by step, and the step that reaches capture returns the episode's
+    last observation, sum_j gamma^j r_(k+j) over the rest, terminated, no truncation."""
+    from prox_env.agents.rlpd import wrap_capture_option
+    observations, rewards, first_capture, approach = _flown_step_by_step(SEED)
+    assert 0 < first_capture < len(rewards)
+    for discount in (GAMMA, 1.0):
+        env = wrap_capture_option(gym.make(ENV, **KWARGS), "residual", discount)
+        obs, _ = env.reset(seed=SEED)
+        got, steps = [], 0
+        while True:
+            np.testing.assert_allclose(obs, observations[steps], rtol=0, atol=1e-6)
+            obs, r, term, trunc, info = env.step(approach.predict(obs)[0])
+            got.append(r)
+            steps += 1
+            if term or trunc:
+                break
+        assert steps == first_capture  # the step into capture is the last one
+        assert term and not trunc
+        np.testing.assert_allclose(got[:-1], rewards[:first_capture - 1], rtol=1e-12)
+        rest = rewards[first_capture - 1:]
+        np.testing.assert_allclose(got[-1], np.sum(rest * discount ** np.arange(len(rest))),
+                                   rtol=1e-9)
+        np.testing.assert_allclose(obs, observations[-1], rtol=0, atol=1e-6)
+        assert info["option_steps"] == len(rest) - 1
+
+
+@needs_guidance
+@pytest.mark.slow
+def test_demonstrations_become_approach_transitions_with_the_option_step(tmp_path):
+    """A recorded guidance episode replays as its approach transitions: the rewards of
+    the recording up to capture, then one option transition carrying the discounted
+    rest as the capture agent flies it (here the recording's own capture agent)."""
+    from prox_env.agents.demos import record_demos
+    from prox_env.agents.rlpd import option_demo_transitions
+    observations, rewards, first_capture, _ = _flown_step_by_step(SEED)
+    demo = record_demos("guidance", 1, tmp_path, env_id=ENV, env_kwargs=KWARGS, seed=SEED,
+                        name="g", progress=False)
+    setup = gym.make(ENV, **KWARGS).unwrapped.setup
+    tr = option_demo_transitions([str(demo.path)], setup, "residual", GAMMA,
+                                 observation_shape=(31,))
+    assert tr.episodes == 1 and len(tr) == first_capture
+    np.testing.assert_array_equal(tr.dones, np.r_[np.zeros(first_capture - 1), 1.0])
+    np.testing.assert_allclose(tr.observations, observations[:first_capture], atol=1e-6)
+    np.testing.assert_allclose(tr.rewards[:-1], rewards[:first_capture - 1], rtol=1e-6)
+    rest = rewards[first_capture - 1:]
+    np.testing.assert_allclose(tr.rewards[-1], np.sum(rest * GAMMA ** np.arange(len(rest))),
+                               rtol=1e-6)
+
+
+def test_a_capture_option_needs_the_dummy_vector_env():
+    from prox_env.agents.config import AgentConfig, AgentConfigError
+    with pytest.raises(AgentConfigError, match="capture_option needs vec_env: dummy"):
+        AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, capture_option="residual")
+    with pytest.raises(AgentConfigError, match="init_actor must be null or a folder"):
+        AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, init_actor=3)
+
+
+def test_an_unknown_capture_agent_is_refused_with_one_line(tmp_path):
+    from prox_env.agents.rlpd import capture_agent_folder
+    with pytest.raises(ValueError, match="capture_option 'nope'"):
+        capture_agent_folder("nope")
+    assert capture_agent_folder("residual") == SHIPPED_MODELS / "residual"
+
+
+def test_init_actor_copies_the_actor_and_refuses_another_layout(tmp_path):
+    """init_actor_from: the new model's actor is the source's (same actions), its critics
+    stay its own; a source of another layout is refused."""
+    from prox_env.agents.rlpd import RLPD, init_actor_from
+    env = gym.make("prox_env/ProxOps-v1", control_period=2.0)
+    src = RLPD("MlpPolicy", env, policy_kwargs={"net_arch": [8, 8]}, seed=1, device="cpu")
+    (tmp_path / "src").mkdir()
+    src.save(tmp_path / "src" / "model.zip")
+    dst = RLPD("MlpPolicy", env, policy_kwargs={"net_arch": [8, 8]}, seed=2, device="cpu")
+    critic = [p.detach().clone() for p in dst.critic.parameters()]
+    init_actor_from(dst, env, tmp_path / "src")
+    obs = env.observation_space.sample()
+    np.testing.assert_array_equal(dst.predict(obs, deterministic=True)[0],
+                                  src.predict(obs, deterministic=True)[0])
+    for before, after in zip(critic, dst.critic.parameters()):
+        torch.testing.assert_close(before, after.detach())
+    other = RLPD("MlpPolicy", env, policy_kwargs={"net_arch": [4]}, device="cpu")
+    with pytest.raises(ValueError, match="layout is not this model's"):
+        init_actor_from(other, env, tmp_path / "src")
