@@ -1,9 +1,11 @@
-# SAC from scratch on the guidance env: the baseline of rlpd_guidance's learning curve (same
-# env, reward, steps, networks, gamma and gradient steps per transition; no demonstrations,
-# no warm start, SB3's critics and its uniformly random first learning_starts steps).
-#   prox-env train --algo sac --config sac_guidance
+# SAC from scratch on the guidance env: the baseline of rlpd_approach's learning curve (same
+# env and action path, the capture phase as one option step flown by the shipped residual
+# agent, same reward, steps, networks, gamma, gradient steps per transition, evaluations;
+# no demonstrations, no actor start, SB3's critics and its uniformly random first
+# learning_starts steps).
+#   prox-env train --algo sac --config sac_guidance --out runs/sac_guidance
 prox_env/ProxOpsGuidance-v1:
-  n_timesteps: 40000
+  n_timesteps: 200000
   policy: MlpPolicy
   n_envs: 4
   normalize:
@@ -26,14 +28,14 @@ prox_env/ProxOpsGuidance-v1:
   ent_coef: auto
 prox_env:
   algo: sac
-  vec_env: native
-  env_parallel: false
+  vec_env: dummy
+  capture_option: residual
   eval_env_id: prox_env/ProxOpsGuidance-v1
-  eval_freq: 10000
+  eval_freq: 5000
   eval_episodes: 10
   eval_seed: 1000000
   eval_reward: training
-  checkpoint_freq: 10000
+  checkpoint_freq: 5000
   torch_threads: 1
   seed: 7000000
   save_replay_buffer: true
