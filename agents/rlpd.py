@@ -20,7 +20,8 @@ Offline Data") on Stable-Baselines3's SAC, plus the warm start of
   and the entropy coefficient stay fixed, so that a warm-started actor is first evaluated,
   then improved, instead of being pulled by a random critic; an optional behaviour-cloning
   term ``bc_weight`` · ‖tanh μ(s) − a_demo‖² on the batch's demonstration half in the actor
-  loss (0: pure RLPD); and ``random_warmup`` false (the default): the actor acts from the
+  loss (0: pure RLPD; ``a_demo`` the expert's label where a DAgger dataset has one, else
+  the action flown); and ``random_warmup`` false (the default): the actor acts from the
   first step (SB3 takes uniformly random actions until ``learning_starts``).
 
 The demonstrations are loaded when training starts (not when a model is loaded for
@@ -101,6 +102,9 @@ class DemoMixReplayBuffer(ReplayBuffer):
         self.demo_ratio = float(demo_ratio)
         self.demo: Transitions | None = None
         self.last_demo_count = 0
+        #: The expert's labels of the last batch's demonstration rows (DAgger datasets: the
+        #: expert's action where the flown one was the learner's; else the action flown).
+        self.last_demo_expert = None
 
     def set_demonstrations(self, demo: Transitions) -> None:
         """Hold ``demo`` (its observation and action shapes must be the buffer's)."""
@@ -143,6 +147,7 @@ class DemoMixReplayBuffer(ReplayBuffer):
                 self._normalize_obs(d.next_observations[idx], env), dones.reshape(-1, 1),
                 self._normalize_reward(d.rewards[idx].reshape(-1, 1), env))
         fields = tuple(map(self.to_torch, data))
+        self.last_demo_expert = self.to_torch(d.expert_actions[idx])
         if len(ReplayBufferSamples._fields) > len(fields):  # SB3's n-step "discounts": None
             fields = fields + (None,) * (len(ReplayBufferSamples._fields) - len(fields))
         return ReplayBufferSamples(*fields)
@@ -316,7 +321,10 @@ class RLPD(SAC):
                 if self.bc_weight > 0.0 and n_demo > 0:
                     mean, _, _ = self.actor.get_action_dist_params(
                         replay_data.observations[:n_demo])
-                    bc = ((th.tanh(mean) - replay_data.actions[:n_demo]) ** 2).sum(-1).mean()
+                    target = getattr(buffer, "last_demo_expert", None)
+                    if target is None or len(target) != n_demo:
+                        target = replay_data.actions[:n_demo]
+                    bc = ((th.tanh(mean) - target) ** 2).sum(-1).mean()
                     bc_losses.append(bc.item())
                     actor_loss = actor_loss + self.bc_weight * bc
                 actor_losses.append(actor_loss.item())
@@ -443,7 +451,8 @@ def option_demo_transitions(datasets, setup, capture_spec: str, discount: float,
     seed on the env it was recorded on (with ``setup``'s reward weights, which must have
     the training env's interface) until the step that reaches capture; that step is the
     option step (the capture agent of ``capture_spec`` flies the rest, its return
-    discounted by ``discount``), and the recorded actions after it are not used. A replay
+    discounted by ``discount``), and the recorded actions after it are not used; the
+    expert labels of a DAgger dataset are kept (``expert_actions``). A replay
     whose observations differ from the recorded ones raises ValueError."""
     import dataclasses
     import json
@@ -452,9 +461,10 @@ def option_demo_transitions(datasets, setup, capture_spec: str, discount: float,
 
     import prox_env  # noqa: F401  (registers the ids)
 
-    from .demos import REPLAY_OBS_TOLERANCE, DemoError, interface_of, load_demos
+    from .demos import (EXPERT_ACTION_KEY, REPLAY_OBS_TOLERANCE, DemoError, interface_of,
+                        load_demos)
     from .envs import check_task_id
-    obs, nxt, act, rew, done, episodes = [], [], [], [], [], 0
+    obs, nxt, act, rew, done, expert, episodes = [], [], [], [], [], [], 0
     rw = dataclasses.asdict(setup.options.reward_weights)
     for path in datasets:
         ds = load_demos(Path(path))
@@ -482,6 +492,9 @@ def option_demo_transitions(datasets, setup, capture_spec: str, discount: float,
                                     f"training env's {tuple(observation_shape)}")
                 seed = next(iter(ds.storage.get_episode_metadata([ep.id]))).get("seed")
                 seed = first_seed + int(ep.id) if seed is None else int(seed)
+                label = ep.infos.get(EXPERT_ACTION_KEY)
+                labels = (np.clip(np.asarray(label, dtype=np.float32), -1.0, 1.0)
+                          if label is not None else a_rec)
                 o, _ = env.reset(seed=seed)
                 for k, a in enumerate(a_rec):
                     if np.max(np.abs(o - o_rec[k])) > REPLAY_OBS_TOLERANCE:
@@ -490,6 +503,7 @@ def option_demo_transitions(datasets, setup, capture_spec: str, discount: float,
                     o2, r, term, trunc, _ = env.step(a)
                     obs.append(o)
                     act.append(a)
+                    expert.append(labels[k])
                     rew.append(r)
                     nxt.append(o2)
                     done.append(float(term or trunc))
@@ -504,7 +518,8 @@ def option_demo_transitions(datasets, setup, capture_spec: str, discount: float,
     actions = np.asarray(act, dtype=np.float32)
     return Transitions(observations, np.asarray(nxt, dtype=np.float32), actions,
                        np.asarray(rew, dtype=np.float32), np.asarray(done, dtype=np.float32),
-                       np.zeros(n, dtype=np.float32), actions.copy(), episodes)
+                       np.zeros(n, dtype=np.float32), np.asarray(expert, dtype=np.float32),
+                       episodes)
 
 
 def init_actor_from(model, train_env, source) -> dict:

@@ -133,6 +133,23 @@ def test_mixed_buffer_draws_its_share_of_demonstrations(v1_demos):
     del obs
 
 
+def test_the_bc_term_targets_the_expert_labels_of_the_demonstration_rows(v1_demos):
+    """The buffer hands the BC term each demonstration row's expert label (a DAgger
+    dataset's), row by row with the batch, not the action flown."""
+    import dataclasses
+
+    from prox_env.agents.rlpd import DemoMixReplayBuffer
+    plain, _ = v1_demos
+    venv = _vec()
+    demo = demo_transitions([str(plain.path)])
+    labelled = dataclasses.replace(demo, expert_actions=-demo.actions)  # labels != flown
+    buf = DemoMixReplayBuffer(100, venv.observation_space, venv.action_space, n_envs=2,
+                              demo_ratio=1.0)
+    buf.set_demonstrations(labelled)
+    batch = buf.sample(32, env=venv)
+    torch.testing.assert_close(buf.last_demo_expert, -batch.actions)
+
+
 def test_layer_norm_critics():
     """critic_layer_norm (default): a LayerNorm after each hidden layer of every Q network;
     false: SB3's critic."""

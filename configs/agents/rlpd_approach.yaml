@@ -23,7 +23,7 @@ prox_env/ProxOpsGuidance-v1:
     reward_weights:                  # the benchmark reward + a fuel term (training only)
       fuel: 1.0
   policy_kwargs: "dict(net_arch=[256, 256], n_critics=2, critic_layer_norm=True)"
-  learning_rate: 3.0e-4
+  learning_rate: 1.0e-4             # run 1 (3e-4, no BC term) collapsed 90 % -> 0 % within 5k steps of the actor's release
   buffer_size: 1000000
   learning_starts: 1000
   batch_size: 256
@@ -31,8 +31,7 @@ prox_env/ProxOpsGuidance-v1:
   gamma: 0.995                       # a 200 s horizon; the option step carries the rest
   train_freq: 1                      # every vector step (4 transitions) ...
   gradient_steps: 2                  # ... 2 gradient steps (CPU bound)
-  ent_coef: auto_0.01
-  target_entropy: -12.0              # about the cloned policy's (log std -3): explore near it
+  ent_coef: 0.001                    # fixed: the auto coefficient rose 0.01 -> 0.03 as the actor collapsed (run 1)
   demo_datasets:
     - demos/prox_env/ProxOpsGuidance-v1/mpc_g1_c0-v0
     - demos/prox_env/ProxOpsGuidance-v1/mpc_g1_c1-v0
@@ -67,7 +66,7 @@ prox_env/ProxOpsGuidance-v1:
   demo_ratio: 0.5                    # RLPD's symmetric sampling
   offline_steps: 5000                # critic updates on the demonstrations before the first step
   actor_delay_steps: 10000           # the cloned actor is evaluated (first evaluation) before it moves
-  bc_weight: 0.0
+  bc_weight: 100.0                   # ~ |Q| / 2.5 (TD3+BC's scale): the actor stays near the expert labels
 prox_env:
   algo: rlpd
   vec_env: dummy                     # the capture option steps each env alone
