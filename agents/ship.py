@@ -56,7 +56,8 @@ def reference_return(run_dir, reference: str = "avftc") -> float:
     cfg = load_agent_config(Path(run_dir) / "config.yaml")
     kwargs = {k: v for k, v in cfg.env_kwargs.items() if k not in INTERFACE_KEYS}
     task = PAPER_ENV if is_fixed_case(cfg.eval_env_id) else RANDOM_ENV
-    cfg = dataclasses.replace(cfg, eval_env_id=task, env_kwargs=kwargs)
+    cfg = dataclasses.replace(cfg, eval_env_id=task, env_kwargs=kwargs,
+                              capture_option=None)  # the controller flies it all
     env = make_eval_env(cfg)
     env.seed(cfg.eval_seed)  # what FixedSeedEvalCallback does before every evaluation
     policy = ControllerPolicy(make_controller(reference, env.venv.envs[0].unwrapped.scenario),
