@@ -66,7 +66,7 @@ prox_env/ProxOpsGuidance-v1:
   demo_ratio: 0.5                    # RLPD's symmetric sampling
   offline_steps: 5000                # critic updates on the demonstrations before the first step
   actor_delay_steps: 10000           # the cloned actor is evaluated (first evaluation) before it moves
-  bc_weight: 100.0                   # ~ |Q| / 2.5 (TD3+BC's scale): the actor stays near the expert labels
+  bc_weight: 1000.0                  # run 2 (100): selection 10/10 at 15k, 8/10 at 20k (drifting); run 1 (0): collapse
 prox_env:
   algo: rlpd
   vec_env: dummy                     # the capture option steps each env alone
