@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
@@ -369,60 +370,45 @@ def capture_agent_folder(spec: str):
                      f"or a shipped agent's name)")
 
 
-def _capture_option_class():
-    import gymnasium as gym
+class CaptureOption(gym.Wrapper):
+    """A guidance env whose capture phase is one option (semi-MDP) step.
 
-    class CaptureOption(gym.Wrapper):
-        """A guidance env whose capture phase is one option (semi-MDP) step.
+    The wrapped env's step that enters the capture phase (its observation's phase entry
+    turns 1) does not return: the capture agent (``capture``, a residual agent on the
+    env's residual law, :func:`~prox_env.agents.phased.load_capture_agent`) flies the
+    env from there to the episode's end inside that step, and the step returns the
+    episode's last observation, the return ``r_0 + discount r_1 + discount² r_2 + ...``
+    of the rest of the episode (``r_0`` the step's own reward) and ``terminated``
+    (the episode has ended: nothing follows, so no bootstrap), with ``info`` of the last
+    inner step plus ``option_steps`` (the steps the capture agent flew). Steps before
+    the capture are the env's. With ``discount`` the learner's γ the critic learns the
+    value of the hand-over state under the capture agent; with 1 the return is the
+    episode's (evaluation). A Monitor inside the wrapper records the undiscounted
+    episode and every step."""
 
-        The wrapped env's step that enters the capture phase (its observation's phase entry
-        turns 1) does not return: the capture agent (``capture``, a residual agent on the
-        env's residual law, :func:`~prox_env.agents.phased.load_capture_agent`) flies the
-        env from there to the episode's end inside that step, and the step returns the
-        episode's last observation, the return ``r_0 + discount r_1 + discount² r_2 + ...``
-        of the rest of the episode (``r_0`` the step's own reward) and ``terminated``
-        (the episode has ended: nothing follows, so no bootstrap), with ``info`` of the last
-        inner step plus ``option_steps`` (the steps the capture agent flew). Steps before
-        the capture are the env's. With ``discount`` the learner's γ the critic learns the
-        value of the hand-over state under the capture agent; with 1 the return is the
-        episode's (evaluation). A Monitor inside the wrapper records the undiscounted
-        episode and every step."""
+    def __init__(self, env, capture, capture_entries: int, phase_index: int,
+                 discount: float, folder: str = ""):
+        super().__init__(env)
+        if not 0.0 < float(discount) <= 1.0:
+            raise ValueError(f"capture option: discount must be in (0, 1], got {discount!r}")
+        self.capture, self.capture_entries = capture, int(capture_entries)
+        self.phase_index, self.discount = int(phase_index), float(discount)
+        self.capture_folder = str(folder)
 
-        def __init__(self, env, capture, capture_entries: int, phase_index: int,
-                     discount: float, folder: str = ""):
-            super().__init__(env)
-            if not 0.0 < float(discount) <= 1.0:
-                raise ValueError(f"capture option: discount must be in (0, 1], got {discount!r}")
-            self.capture, self.capture_entries = capture, int(capture_entries)
-            self.phase_index, self.discount = int(phase_index), float(discount)
-            self.capture_folder = str(folder)
-
-        def step(self, action):
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            if terminated or truncated or obs[self.phase_index] <= PHASE_THRESHOLD:
-                return obs, reward, terminated, truncated, info
-            total, weight, steps = float(reward), 1.0, 0
-            while not (terminated or truncated):
-                act, _ = self.capture.predict(obs[:self.capture_entries], deterministic=True)
-                obs, reward, terminated, truncated, info = self.env.step(act)
-                weight *= self.discount
-                total += weight * float(reward)
-                steps += 1
-            info = {**info, "option_steps": steps}
-            return obs, total, True, False, info
-
-    return CaptureOption
-
-
-_CAPTURE_OPTION = None
-
-
-def capture_option_class():
-    """The :class:`CaptureOption` wrapper class (one class object per process)."""
-    global _CAPTURE_OPTION
-    if _CAPTURE_OPTION is None:
-        _CAPTURE_OPTION = _capture_option_class()
-    return _CAPTURE_OPTION
+    def step(self, action):
+        """The env's step, or from the capture on the option step (class docstring)."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated or obs[self.phase_index] <= PHASE_THRESHOLD:
+            return obs, reward, terminated, truncated, info
+        total, weight, steps = float(reward), 1.0, 0
+        while not (terminated or truncated):
+            act, _ = self.capture.predict(obs[:self.capture_entries], deterministic=True)
+            obs, reward, terminated, truncated, info = self.env.step(act)
+            weight *= self.discount
+            total += weight * float(reward)
+            steps += 1
+        info = {**info, "option_steps": steps}
+        return obs, total, True, False, info
 
 
 def wrap_capture_option(env, spec: str, discount: float):
@@ -431,13 +417,13 @@ def wrap_capture_option(env, spec: str, discount: float):
     from .phased import load_capture_agent
     folder = capture_agent_folder(spec)
     capture, entries, phase = load_capture_agent(folder, env, str(folder))
-    return capture_option_class()(env, capture, entries, phase, discount, folder=str(folder))
+    return CaptureOption(env, capture, entries, phase, discount, folder=str(folder))
 
 
 def capture_option_of(venv):
     """(capture agent folder, discount) of a VecEnv stack over CaptureOption envs, or None."""
     try:
-        if not venv.env_is_wrapped(capture_option_class())[0]:
+        if not venv.env_is_wrapped(CaptureOption)[0]:
             return None
         return venv.get_attr("capture_folder")[0], float(venv.get_attr("discount")[0])
     except (AttributeError, IndexError, TypeError):

@@ -128,3 +128,21 @@ def test_init_actor_copies_the_actor_and_refuses_another_layout(tmp_path):
     other = RLPD("MlpPolicy", env, policy_kwargs={"net_arch": [4]}, device="cpu")
     with pytest.raises(ValueError, match="layout is not this model's"):
         init_actor_from(other, env, tmp_path / "src")
+
+
+def test_the_training_env_of_a_capture_option_config_is_found_under_its_vec_stack():
+    """make_training_env wraps each env of a capture_option config (dummy vector env, its
+    normalisation on top); capture_option_of finds the agent and the learner's gamma
+    there (what RLPD replays its demonstrations with), the evaluation env has gamma 1."""
+    from prox_env.agents.config import AgentConfig
+    from prox_env.agents.envs import make_eval_env, make_training_env
+    from prox_env.agents.rlpd import capture_option_of
+    cfg = AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, env_kwargs=KWARGS, n_envs=2,
+                      vec_env="dummy", capture_option="residual",
+                      normalize={"norm_obs": True, "norm_reward": False},
+                      hyperparams={"gamma": GAMMA})
+    folder, discount = capture_option_of(make_training_env(cfg))
+    assert folder == str(SHIPPED_MODELS / "residual") and discount == GAMMA
+    assert capture_option_of(make_eval_env(cfg))[1] == 1.0
+    plain = AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, n_envs=1, vec_env="dummy")
+    assert capture_option_of(make_training_env(plain)) is None
