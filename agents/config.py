@@ -411,12 +411,18 @@ class AgentConfig:
         import gymnasium as gym
         for key in ("env_id", "eval_env_id"):
             _as_config_error(check_task_id, getattr(self, key), key)
+        from gymnasium.envs.registration import load_env_creator
+
         from prox_env.scenario.config import deep_merge
+        spec = gym.spec(self.env_id)  # a prox_env id (check_task_id): its own entry point
+        # the env class's translation of its arguments (the residual and guidance envs add
+        # their base law and defaults), else the arguments are the env options
+        env_options = getattr(load_env_creator(spec.entry_point), "env_options", dict)
         for i, variant in enumerate([{}, *self.env_variants]):
             what = "env_kwargs" if i == 0 else f"env_variants[{i - 1}]"
             try:
-                make_setup(EnvOptions.from_kwargs({**gym.spec(self.env_id).kwargs,
-                                                   **deep_merge(self.env_kwargs, variant)}))
+                make_setup(EnvOptions.from_kwargs(env_options(
+                    {**spec.kwargs, **deep_merge(self.env_kwargs, variant)})))
             except (ValueError, TypeError) as exc:
                 raise AgentConfigError(f"{what}: {exc}") from None
 

@@ -44,6 +44,13 @@ class GuidanceProxOpsEnv(ProxOpsEnv):
     Arguments: ``base_controller`` ("avftc" | "tsmc") and the env options (defaults
     :data:`GUIDANCE_DEFAULTS`)."""
 
+    @staticmethod
+    def env_options(kwargs: dict[str, Any]) -> dict[str, Any]:
+        """The env options (``EnvOptions``' arguments) these constructor arguments give,
+        as ``__init__`` builds them (what a config check validates)."""
+        options = {k: v for k, v in kwargs.items() if k not in ("base_controller", "render_mode")}
+        return guidance_options(kwargs.get("base_controller", DEFAULT_BASE_CONTROLLER), options)
+
     def __init__(self, *, base_controller: str = DEFAULT_BASE_CONTROLLER,
                  render_mode: str | None = None, **options: Any):
         super().__init__(render_mode=render_mode, **guidance_options(base_controller, options))

@@ -15,7 +15,7 @@ from prox_env.agents.policies import SHIPPED_MODELS  # noqa: E402
 
 SEED = 2_000_040  # analysis seeds
 GAMMA = 0.995
-ENV = "prox_env/ProxOpsGuidance-v1"
+ENV = "prox_env/ProxOpsGuidance-v2"  # the shipped guidance agent's env (its env_spec.json)
 KWARGS = {"control_period": 1.0, "reward_weights": {"fuel": 1.0}}
 
 needs_guidance = pytest.mark.skipif(not (SHIPPED_MODELS / "guidance" / "capture").is_dir(),

@@ -233,3 +233,18 @@ def test_brake_hand_over_at_the_first_instant_the_stopping_distance_reaches_the_
     env = GuidanceProxOpsEnv(**base, guidance={**off, "capture_brake_fraction":
                                                float(ratios[:first + 5].max()) * 1.001})
     assert np.all(_brake_ratios(env, first + 5)[1] == 0.0)
+
+
+def test_agent_configs_check_guidance_and_residual_arguments_as_the_envs_build_them():
+    """A training config's env check translates the arguments as the env class does (its
+    base law and defaults): ProxOpsGuidance-v2's registered guidance options and a
+    residual config's base_controller are accepted, a bad guidance value is named."""
+    from prox_env.agents.config import AgentConfig, AgentConfigError
+    for env_id in ("prox_env/ProxOpsGuidance-v1", "prox_env/ProxOpsGuidance-v2"):
+        AgentConfig(algo="ppo", env_id=env_id, eval_env_id=env_id)
+    AgentConfig(algo="ppo", env_id="prox_env/ProxOpsResidual-v1",
+                eval_env_id="prox_env/ProxOpsResidual-v1", env_kwargs={"base_controller": "tsmc"})
+    with pytest.raises(AgentConfigError, match="guidance.capture_brake_fraction must be"):
+        AgentConfig(algo="ppo", env_id="prox_env/ProxOpsGuidance-v1",
+                    eval_env_id="prox_env/ProxOpsGuidance-v1",
+                    env_kwargs={"guidance": {"capture_brake_fraction": -1.0}})
