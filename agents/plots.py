@@ -81,6 +81,10 @@ def plot_box(raw_random: dict, out_png) -> None:
     plt.close(fig)
 
 
+#: Markers of the dominance plot's policies, one per ten (matplotlib's ten colours repeat).
+DOMINANCE_MARKERS = ("D", "s", "^", "v")
+
+
 def plot_dominance(raw: dict, out_png, reference: str = "avftc",
                    title: str = "Final position error against Δv (randomised episodes)") -> bool:
     """Every policy as a cloud of episodes (Δv, final ‖a‖) with its median marked, and
@@ -103,9 +107,10 @@ def plot_dominance(raw: dict, out_png, reference: str = "avftc",
         pos = np.array([r.metrics["pos_err_m"] for r in results])
         if np.isfinite(pos).any():
             lowest = min(lowest, float(np.nanmin(pos)))
-        colour = f"C{i % 10}"
+        # ten colours, then the next ten policies with the same colours and another marker
+        colour, marker = f"C{i % 10}", DOMINANCE_MARKERS[(i // 10) % len(DOMINANCE_MARKERS)]
         ax.scatter(dv, pos, s=8, alpha=0.35, color=colour)
-        ax.scatter([np.median(dv)], [np.median(pos)], s=90, marker="D", color=colour,
+        ax.scatter([np.median(dv)], [np.median(pos)], s=90, marker=marker, color=colour,
                    edgecolor="k", zorder=5, label=f"{name} (median)")
     ax.set_yscale("log")
     ax.fill_between([0.0, ref_dv], [1e-6, 1e-6], [ref_pos, ref_pos], color="tab:green",

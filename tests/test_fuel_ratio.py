@@ -307,3 +307,25 @@ def test_a_campaign_file_says_whether_it_wants_the_yardstick(tmp_path):
     path.write_text("policies: [avftc]\ngrid: {}\nepisodes: 2\nyardstick: 3\n")
     with pytest.raises(ConfigError, match="yardstick must be true or false"):
         load_campaign(path)
+
+
+def test_the_dominance_plot_tells_more_than_ten_policies_apart(tmp_path, monkeypatch):
+    """matplotlib has ten colours: the 11th policy's median gets the 1st's colour and
+    another marker, so no two legend entries look alike."""
+    from matplotlib.axes import Axes
+
+    from prox_env.agents import plots
+    drawn = []
+    scatter = Axes.scatter
+
+    def recording(self, *args, **kwargs):
+        if "label" in kwargs:
+            drawn.append((kwargs["label"], kwargs["color"], kwargs.get("marker")))
+        return scatter(self, *args, **kwargs)
+    monkeypatch.setattr(Axes, "scatter", recording)
+    result = EpisodeResult(0.0, True, "timeout", {"delta_v_mps": 20.0, "pos_err_m": 0.1})
+    raw = {"avftc": [result], **{f"p{i}": [result] for i in range(10)}}
+    plots.plot_dominance(raw, tmp_path / "d.png")
+    looks = [(colour, marker) for _, colour, marker in drawn]
+    assert len(drawn) == 11 and len(set(looks)) == 11
+    assert drawn[0][1] == drawn[10][1] and drawn[0][2] != drawn[10][2]
