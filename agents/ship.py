@@ -211,7 +211,9 @@ def main(argv=None) -> int:
                              "observation layout and action shape, e.g. a guidance env "
                              "with other hand-over rules)")
     args = parser.parse_args(argv)
-    print(f"shipped to {ship(args.run_dir, args.dest, final=args.final, capture=args.capture, env_id=args.env_id)}")
+    dest = ship(args.run_dir, args.dest, final=args.final, capture=args.capture,
+                env_id=args.env_id)
+    print(f"shipped to {dest}")
     return 0
 
 
