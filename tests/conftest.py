@@ -62,6 +62,30 @@ class Dop853References:
         return [s.copy() for s in states[:n_periods]]
 
 
+def _fly_base_law(scenario, base_controller="avftc", seed=None, **env_kwargs):
+    """(env, last info, u_applied per step) of one episode of ``scenario`` flown by the
+    compiled base law alone: the residual env with a zero action and no residual authority,
+    no action filter and v0's observation (what ``simulate`` with the Python controller is
+    compared against)."""
+    from prox_env.baselines.residual import ResidualProxOpsEnv
+    env = ResidualProxOpsEnv(base_controller=base_controller, scenario=scenario,
+                             randomization=None, action_scale=0.0, observation="v0",
+                             action_filter_s=0.0, **env_kwargs)
+    env.reset(seed=seed)
+    u = []
+    while True:
+        _, _, te, tr, info = env.step(np.zeros(6))
+        u.append(info["u_applied"])
+        if te or tr:
+            return env, info, np.array(u)
+
+
+@pytest.fixture(scope="session")
+def fly_base_law():
+    """:func:`_fly_base_law`: one episode flown by the compiled base law alone."""
+    return _fly_base_law
+
+
 @pytest.fixture(scope="session")
 def dop853():
     """The session's shared DOP853 references (:class:`Dop853References`)."""

@@ -15,23 +15,11 @@ from prox_env.task.sim import simulate
 AT_1S = {"integration.control_period": 1.0}
 
 
-def _kernel_run(name, scenario):
-    env = ResidualProxOpsEnv(base_controller=name, scenario=scenario, randomization=None,
-                             action_scale=0.0, observation="v0", action_filter_s=0.0)
-    env.reset()
-    u = []
-    while True:
-        _, _, te, tr, info = env.step(np.zeros(6))
-        u.append(info["u_applied"])
-        if te or tr:
-            return env, info, np.array(u)
-
-
 @pytest.mark.parametrize("name", ["avftc", "tsmc"])
-def test_kernel_law_equals_the_python_controller_over_a_paper_run(name):
+def test_kernel_law_equals_the_python_controller_over_a_paper_run(name, fly_base_law):
     s = apply_overrides(load_scenario("paper_tf600"), AT_1S)
     traj = simulate(s, make_controller(name, s))
-    env, info, u = _kernel_run(name, s)
+    env, info, u = fly_base_law(s, name)
     assert info["status"] == "time_limit"
     for key, value in traj.metrics.items():
         assert info["metrics"][key] == pytest.approx(value, rel=1e-12, abs=1e-15), key

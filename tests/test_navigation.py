@@ -12,7 +12,6 @@ import pytest
 
 import prox_env  # noqa: F401
 from prox_env.baselines import make_controller
-from prox_env.baselines.residual import ResidualProxOpsEnv
 from prox_env.physics import lie
 from prox_env.physics.layout import FOLLOWER, P_NAV_KEY, S_B
 from prox_env.physics.relative import control_snapshot, relative_state
@@ -144,23 +143,15 @@ def test_scale_zero_is_off_whatever_the_deviations():
 
 
 @pytest.mark.parametrize("name", ["avftc", "tsmc"])
-def test_kernel_law_and_python_controller_read_the_same_measured_state(name):
+def test_kernel_law_and_python_controller_read_the_same_measured_state(name, fly_base_law):
     """simulate() flies the Python controller on the snapshot of the measured state; the
     kernel's base law reads the same measured state: same commands, same run."""
     s = apply_overrides(load_scenario("paper_tf300"), {"integration.control_period": 1.0,
                                                        "navigation.scale": 3.0})
-    env = ResidualProxOpsEnv(base_controller=name, scenario=s, randomization=None,
-                             action_scale=0.0, observation="v0", action_filter_s=0.0)
-    env.reset(seed=2_000_014)
-    key = int(env.params[P_NAV_KEY])
-    u = []
-    while True:
-        _, _, te, tr, info = env.step(np.zeros(6))
-        u.append(info["u_applied"])
-        if te or tr:
-            break
+    env, info, u = fly_base_law(s, name, seed=2_000_014)
+    key = int(env.params[P_NAV_KEY])  # the episode's (a single env does not autoreset)
     traj = simulate(apply_overrides(s, {"navigation.seed": key}), make_controller(name, s))
-    np.testing.assert_allclose(np.array(u), traj.u_applied[:-1], rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(u, traj.u_applied[:-1], rtol=1e-10, atol=1e-13)
     for k, value in traj.metrics.items():  # the truth's metrics
         assert info["metrics"][k] == pytest.approx(value, rel=1e-9, abs=1e-12), k
     # ... which differ from the errors' run without them
@@ -249,7 +240,7 @@ def test_the_safety_filter_reads_the_measured_state():
     assert info["status"] != "collision"
 
 
-def test_simulate_filters_the_measured_state_as_the_kernel_does():
+def test_simulate_filters_the_measured_state_as_the_kernel_does(fly_base_law):
     """simulate(..., safety_filter=True) under navigation errors: the same filtered forces
     as the kernel's (which reads the measured state, test above), bit for bit, from a start
     8 m from the leader closing at 1 m/s where the filter acts."""
@@ -257,21 +248,12 @@ def test_simulate_filters_the_measured_state_as_the_kernel_does():
         "integration.control_period": 1.0, "integration.tf": 60.0, "navigation.scale": 3.0,
         "initial_relative.position": [0.0, 8.0, 0.0],
         "initial_relative.velocity": [0.0, -1.0, 0.0]})
-    env = ResidualProxOpsEnv(base_controller="avftc", scenario=s, randomization=None,
-                             action_scale=0.0, observation="v0", action_filter_s=0.0,
-                             safety_filter=True)
-    env.reset(seed=2_000_016)
+    env, info, u = fly_base_law(s, seed=2_000_016, safety_filter=True)
     key = int(env.params[P_NAV_KEY])
-    u = []
-    while True:
-        _, _, te, tr, info = env.step(np.zeros(6))
-        u.append(info["u_applied"])
-        if te or tr:
-            break
     traj = simulate(apply_overrides(s, {"navigation.seed": key}), make_controller("avftc", s),
                     safety_filter=True)
     assert info["safety_interventions"] > 0 and traj.safety["safety_interventions"] > 0
-    np.testing.assert_array_equal(np.array(u), traj.u_applied[:-1])
+    np.testing.assert_array_equal(u, traj.u_applied[:-1])
 
 
 def test_navigation_allowance_is_k_sigma_of_the_position_error():

@@ -10,7 +10,6 @@ import pytest
 
 import prox_env  # noqa: F401
 from prox_env.baselines import make_controller
-from prox_env.baselines.residual import ResidualProxOpsEnv
 from prox_env.physics.actuators import (propagate_pulsed, pulse_effort, pulse_wrench,
                                         pulse_widths, wrench_limits)
 from prox_env.physics.dynamics import propagate
@@ -89,20 +88,12 @@ def test_delta_v_and_the_mean_force_are_what_the_thrusters_delivered():
     np.testing.assert_allclose(mean2 * 0.2, np.sign(u[3:]) * LIMITS[3:] * np.minimum(w, 0.2))
 
 
-def test_kernel_and_simulate_agree_on_off():
+def test_kernel_and_simulate_agree_on_off(fly_base_law):
     s = apply_overrides(load_scenario("paper_tf300"), {"integration.control_period": 1.0,
                                                        **ON_OFF})
-    env = ResidualProxOpsEnv(base_controller="avftc", scenario=s, randomization=None,
-                             action_scale=0.0, observation="v0", action_filter_s=0.0)
-    env.reset(seed=2_000_040)
-    u = []
-    while True:
-        _, _, te, tr, info = env.step(np.zeros(6))
-        u.append(info["u_applied"])
-        if te or tr:
-            break
+    _, info, u = fly_base_law(s, seed=2_000_040)
     traj = simulate(s, make_controller("avftc", s))
-    np.testing.assert_allclose(np.array(u), traj.u_applied[:-1], rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(u, traj.u_applied[:-1], rtol=1e-10, atol=1e-13)
     for k, value in traj.metrics.items():
         assert info["metrics"][k] == pytest.approx(value, rel=1e-9, abs=1e-12), k
     cont = simulate(apply_overrides(s, {"actuators.mode": "continuous"}),
