@@ -369,31 +369,11 @@ def demo_transitions(datasets, setup=None, *, observation_shape=None) -> Transit
     on (the dataset's env id and arguments, with the training reward weights) from its
     seed; a replay whose observations differ from the recorded ones raises
     ``ValueError`` (the dataset was not made with this prox_env)."""
-    import gymnasium as gym
-
-    import prox_env  # noqa: F401  (registers the ids)
     obs, nxt, act, rew, done, tout, expert, episodes = [], [], [], [], [], [], [], 0
     for path in datasets:
         ds = load_demos(Path(path))
-        meta = ds.storage.metadata
-        env_id = meta.get("prox_env_env_id")
-        if setup is not None:  # untrusted: a "module:Env" id would make gym.make import it
-            from .envs import check_task_id
-            check_task_id(env_id, f"demonstrations {path}: prox_env_env_id")
-        kwargs = json.loads(meta.get("prox_env_env_kwargs") or "{}")
-        if not isinstance(kwargs, dict):
-            raise ValueError(f"demonstrations {path}: prox_env_env_kwargs must be a JSON object")
-        first_seed = int(np.asarray(meta.get("prox_env_seeds"))[0])
-        env = None
-        if setup is not None:
-            rw = dataclasses.asdict(setup.options.reward_weights)
-            env = gym.make(env_id, **{**kwargs, "reward_weights": rw})
-            recorded, wanted = interface_of(env.unwrapped.setup), interface_of(setup)
-            if recorded != wanted:
-                diff = ", ".join(f"{k} {recorded[k]!r} (training env: {wanted[k]!r})"
-                                 for k in recorded if recorded[k] != wanted[k])
-                env.close()
-                raise DemoError(f"{path}: recorded on an env with another interface: {diff}")
+        env_id, kwargs, first_seed = recorded_env(ds, path, check_id=setup is not None)
+        env = None if setup is None else replay_env(env_id, kwargs, setup, path)
         for ep in ds.iterate_episodes():
             o = np.asarray(ep.observations, dtype=np.float32)
             a = np.asarray(ep.actions, dtype=np.float32)
@@ -402,9 +382,7 @@ def demo_transitions(datasets, setup=None, *, observation_shape=None) -> Transit
                 raise DemoError(f"{path}: observations of shape {o.shape[1:]}, the training "
                                 f"env's {tuple(observation_shape)}: record them on it")
             if env is not None:
-                seed = next(iter(ds.storage.get_episode_metadata([ep.id]))).get("seed")
-                seed = first_seed + int(ep.id) if seed is None else int(seed)
-                r = _replayed_rewards(env, seed, o, a, path)
+                r = _replayed_rewards(env, episode_seed(ds, ep, first_seed), o, a, path)
             n = len(r)
             terms = np.asarray(ep.terminations, dtype=bool)
             truncs = np.asarray(ep.truncations, dtype=bool)
@@ -427,6 +405,50 @@ def demo_transitions(datasets, setup=None, *, observation_shape=None) -> Transit
     return Transitions(np.concatenate(obs), np.concatenate(nxt), np.concatenate(act),
                        np.concatenate(rew), np.concatenate(done), np.concatenate(tout),
                        np.concatenate(expert), episodes)
+
+
+def recorded_env(ds, path, check_id: bool = True) -> tuple[str, dict, int]:
+    """(env id, env kwargs, first seed) that the dataset ``ds`` (loaded from ``path``)
+    records. ``check_id``: the id must be a registered prox_env id
+    (:func:`~.envs.check_task_id`; untrusted: a "module:Env" id would make gym.make import
+    it); the kwargs must be a JSON object (else ValueError)."""
+    meta = ds.storage.metadata
+    env_id = meta.get("prox_env_env_id")
+    if check_id:
+        from .envs import check_task_id
+        check_task_id(env_id, f"demonstrations {path}: prox_env_env_id")
+    kwargs = json.loads(meta.get("prox_env_env_kwargs") or "{}")
+    if not isinstance(kwargs, dict):
+        raise ValueError(f"demonstrations {path}: prox_env_env_kwargs must be a JSON object")
+    return env_id, kwargs, int(np.asarray(meta.get("prox_env_seeds"))[0])
+
+
+def replay_env(env_id: str, kwargs: dict, setup, path, wrap=None):
+    """The env a dataset was recorded on (``env_id``, ``kwargs``: :func:`recorded_env`)
+    with the reward weights of ``setup`` (the training env's), wrapped by ``wrap`` if
+    given; ``DemoError`` (the env closed) if its interface (:func:`interface_of`) is not
+    ``setup``'s."""
+    import gymnasium as gym
+
+    import prox_env  # noqa: F401  (registers the ids)
+    rw = dataclasses.asdict(setup.options.reward_weights)
+    env = gym.make(env_id, **{**kwargs, "reward_weights": rw})
+    if wrap is not None:
+        env = wrap(env)
+    recorded, wanted = interface_of(env.unwrapped.setup), interface_of(setup)
+    if recorded != wanted:
+        diff = ", ".join(f"{k} {recorded[k]!r} (training env: {wanted[k]!r})"
+                         for k in recorded if recorded[k] != wanted[k])
+        env.close()
+        raise DemoError(f"{path}: recorded on an env with another interface: {diff}")
+    return env
+
+
+def episode_seed(ds, ep, first_seed: int) -> int:
+    """The reset seed of episode ``ep`` of the dataset ``ds``: its recorded ``seed``, else
+    ``first_seed`` + its index."""
+    seed = next(iter(ds.storage.get_episode_metadata([ep.id]))).get("seed")
+    return first_seed + int(ep.id) if seed is None else int(seed)
 
 
 #: Largest difference (in observation units) a replayed observation may have from the

@@ -440,35 +440,15 @@ def option_demo_transitions(datasets, setup, capture_spec: str, discount: float,
     discounted by ``discount``), and the recorded actions after it are not used; the
     expert labels of a DAgger dataset are kept (``expert_actions``). A replay
     whose observations differ from the recorded ones raises ValueError."""
-    import dataclasses
-    import json
-
-    import gymnasium as gym
-
-    import prox_env  # noqa: F401  (registers the ids)
-
-    from .demos import (EXPERT_ACTION_KEY, REPLAY_OBS_TOLERANCE, DemoError, interface_of,
-                        load_demos)
-    from .envs import check_task_id
+    from .demos import (EXPERT_ACTION_KEY, REPLAY_OBS_TOLERANCE, DemoError, episode_seed,
+                        load_demos, recorded_env, replay_env)
     obs, nxt, act, rew, done, expert, episodes = [], [], [], [], [], [], 0
-    rw = dataclasses.asdict(setup.options.reward_weights)
     for path in datasets:
         ds = load_demos(Path(path))
-        meta = ds.storage.metadata
-        env_id = check_task_id(meta.get("prox_env_env_id"),
-                               f"demonstrations {path}: prox_env_env_id")
-        kwargs = json.loads(meta.get("prox_env_env_kwargs") or "{}")
-        if not isinstance(kwargs, dict):
-            raise ValueError(f"demonstrations {path}: prox_env_env_kwargs must be a JSON object")
-        first_seed = int(np.asarray(meta.get("prox_env_seeds"))[0])
-        env = wrap_capture_option(gym.make(env_id, **{**kwargs, "reward_weights": rw}),
-                                  capture_spec, discount)
+        env_id, kwargs, first_seed = recorded_env(ds, path)
+        env = replay_env(env_id, kwargs, setup, path,
+                         wrap=lambda e: wrap_capture_option(e, capture_spec, discount))
         try:
-            recorded, wanted = interface_of(env.unwrapped.setup), interface_of(setup)
-            if recorded != wanted:
-                diff = ", ".join(f"{k} {recorded[k]!r} (training env: {wanted[k]!r})"
-                                 for k in recorded if recorded[k] != wanted[k])
-                raise DemoError(f"{path}: recorded on an env with another interface: {diff}")
             for ep in ds.iterate_episodes():
                 o_rec = np.asarray(ep.observations, dtype=np.float32)
                 a_rec = np.clip(np.asarray(ep.actions, dtype=np.float32), -1.0, 1.0)
@@ -476,8 +456,7 @@ def option_demo_transitions(datasets, setup, capture_spec: str, discount: float,
                         tuple(o_rec.shape[1:]) != tuple(observation_shape):
                     raise DemoError(f"{path}: observations of shape {o_rec.shape[1:]}, the "
                                     f"training env's {tuple(observation_shape)}")
-                seed = next(iter(ds.storage.get_episode_metadata([ep.id]))).get("seed")
-                seed = first_seed + int(ep.id) if seed is None else int(seed)
+                seed = episode_seed(ds, ep, first_seed)
                 label = ep.infos.get(EXPERT_ACTION_KEY)
                 labels = (np.clip(np.asarray(label, dtype=np.float32), -1.0, 1.0)
                           if label is not None else a_rec)
