@@ -374,6 +374,9 @@ class AgentConfig:
             value = getattr(self, key)
             if value is not None and (not isinstance(value, str) or not value.strip()):
                 raise AgentConfigError(f"{key} must be null or a folder, got {value!r}")
+        if self.init_actor is not None and self.warm_start is not None:
+            raise AgentConfigError("init_actor and warm_start both set the starting actor: "
+                                   "set one of them")
         if self.capture_option is not None and self.vec_env != "dummy":
             raise AgentConfigError(f"capture_option needs vec_env: dummy (it steps each env "
                                    f"alone), got vec_env {self.vec_env!r}")

@@ -100,6 +100,9 @@ def test_a_capture_option_needs_the_dummy_vector_env():
         AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, capture_option="residual")
     with pytest.raises(AgentConfigError, match="init_actor must be null or a folder"):
         AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, init_actor=3)
+    with pytest.raises(AgentConfigError, match="init_actor and warm_start both set"):
+        AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, init_actor="runs/bc",
+                    warm_start={"datasets": ["demos/x"]})
 
 
 def test_an_unknown_capture_agent_is_refused_with_one_line(tmp_path):
