@@ -40,7 +40,10 @@ A trained agent's own action is recorded as it is (it was trained on that env).
 step, the expert controller (reset with the episode, fed every state the policy visits)
 labels the observation with the action it would take, mapped as above; the labels are the
 info ``expert_action``. An expert whose adaptive law diverges on the policy's states is
-reset there (the metadata's ``prox_env_expert_resets`` counts it). :func:`demo_transitions` reads the datasets back for training: the
+reset there (the metadata's ``prox_env_expert_resets`` counts it). With ``--expert-fraction β``
+(β-mixture DAgger, Ross et al. 2011), each step is flown by the expert's label with probability
+β (drawn from a generator seeded by the episode's seed), else by ``--policy``; the actions
+are those flown, the labels the expert's throughout. :func:`demo_transitions` reads the datasets back for training: the
 transitions, their rewards replayed on the training env's reward, and the expert labels.
 """
 
@@ -73,6 +76,9 @@ INFO_VECTORS = ("u_applied", "u_law")
 EXPERT_ACTION_KEY = "expert_action"
 #: Most episodes one command records (a dataset of 600-step episodes, ~2 kB a step).
 MAX_DEMO_EPISODES = 100_000
+#: Offset of the generator of the β-mixture draws from the episode's seed (so the draws are
+#: not the env's own random stream).
+EXPERT_FRACTION_SEED_OFFSET = 0x5EED_BE7A
 #: Minari's storage format: Arrow (pyarrow, a dependency of the [rl] extra; HDF5 would need h5py).
 DATA_FORMAT = "arrow"
 _NAME = re.compile(r"[A-Za-z0-9_.]+")
@@ -134,10 +140,12 @@ class DemoResult:
     mapping: str
 
 
-def _episode(env, policy, controller: bool, seed: int, index: int, expert=None):
+def _episode(env, policy, controller: bool, seed: int, index: int, expert=None,
+             expert_fraction: float = 0.0):
     """One episode as a Minari EpisodeBuffer, its success and its action mapping; with an
     ``expert`` (a controller's policy on the same env) its action for every observation
-    is kept as the info :data:`EXPERT_ACTION_KEY`, the env being flown by ``policy``."""
+    is kept as the info :data:`EXPERT_ACTION_KEY`, the env being flown by ``policy`` (or,
+    with probability ``expert_fraction`` at each step, by that label: β-mixture DAgger)."""
     from minari.data_collector import EpisodeBuffer
     obs, info = env.reset(seed=seed)
     observations, actions, rewards, terms, truncs = [obs], [], [], [], []
@@ -145,6 +153,7 @@ def _episode(env, policy, controller: bool, seed: int, index: int, expert=None):
     infos.update({k: [np.zeros(6)] for k in INFO_VECTORS})
     labels, resets = [], [0]
     mapping, start = "the agent's own action", True
+    mix = np.random.default_rng(seed + EXPERT_FRACTION_SEED_OFFSET) if expert_fraction else None
     while True:
         if expert is not None:  # the expert sees every state, so its own state follows them
             labels.append(_expert_label(env, expert, obs, start, resets))
@@ -152,6 +161,8 @@ def _episode(env, policy, controller: bool, seed: int, index: int, expert=None):
         start = False
         if controller:
             action, mapping = controller_action(env, obs, action)
+        if mix is not None and mix.random() < expert_fraction:
+            action = labels[-1]
         action = np.asarray(action, dtype=np.float32).reshape(6)
         obs, reward, terminated, truncated, info = env.step(action)
         observations.append(obs)
@@ -194,12 +205,13 @@ def _expert_label(env, expert, obs, start: bool, resets: list) -> np.ndarray:
 def record_demos(policy: str, episodes: int, out, *, env_id: str = DEFAULT_DEMO_ENV,
                  env_kwargs: dict | None = None, seed: int = DEFAULT_DEMO_SEED,
                  name: str | None = None, progress: bool = True,
-                 expert: str | None = None) -> DemoResult:
+                 expert: str | None = None, expert_fraction: float = 0.0) -> DemoResult:
     """Record ``episodes`` episodes of ``policy`` on ``env_id`` (seeds ``seed`` ... ``seed +
     episodes - 1``) as a Minari dataset under ``out`` (module docstring). An existing dataset
     of the same id is never overwritten (:class:`DemoError`). ``expert``: a registered
     controller that labels every state the policy visits with its own action (DAgger;
-    the info :data:`EXPERT_ACTION_KEY`)."""
+    the info :data:`EXPERT_ACTION_KEY`); ``expert_fraction`` β in [0, 1]: each step is flown
+    by the expert's label with probability β (module docstring; needs ``expert``)."""
     from prox_env.extras import require
     require("minari", "prox-env demos")
     if not isinstance(episodes, int) or isinstance(episodes, bool) \
@@ -218,6 +230,11 @@ def record_demos(policy: str, episodes: int, out, *, env_id: str = DEFAULT_DEMO_
         expert_spec = Policy.parse(expert)
         if expert_spec.controller is None:
             raise DemoError(f"--expert must be a registered controller, got {expert!r}")
+    if isinstance(expert_fraction, bool) or not isinstance(expert_fraction, (int, float)) \
+            or not 0.0 <= expert_fraction <= 1.0:
+        raise DemoError(f"--expert-fraction must be a number in [0, 1], got {expert_fraction!r}")
+    if expert_fraction and expert is None:
+        raise DemoError("--expert-fraction needs --expert (the controller whose labels fly)")
     env_kwargs = dict(env_kwargs or {})
     env = spec.make_env(env_id, env_kwargs)
     ds_id = dataset_id(env_id, name)
@@ -243,7 +260,8 @@ def record_demos(policy: str, episodes: int, out, *, env_id: str = DEFAULT_DEMO_
     try:
         for i, s in enumerate(items):
             buffer, ok, mapping, resets = _episode(env, pol, spec.controller is not None, s, i,
-                                                   expert=teacher)
+                                                   expert=teacher,
+                                                   expert_fraction=float(expert_fraction))
             expert_resets += resets
             buffers.append(buffer)
             successes += ok
@@ -273,7 +291,8 @@ def record_demos(policy: str, episodes: int, out, *, env_id: str = DEFAULT_DEMO_
             "prox_env_env_kwargs": json.dumps(env_kwargs, sort_keys=True),
             "prox_env_seeds": [seed, seed + episodes - 1], "prox_env_action_mapping": mapping,
             "prox_env_successes": successes, "prox_env_expert": expert or "",
-            "prox_env_expert_resets": expert_resets})
+            "prox_env_expert_resets": expert_resets,
+            "prox_env_expert_fraction": float(expert_fraction)})
         target.parent.mkdir(parents=True, exist_ok=True)
         os.replace(staging / ds_id, target)
     finally:

@@ -273,7 +273,8 @@ def cmd_demos(args) -> int:
     from prox_env.agents.demos import record_demos
     r = record_demos(args.policy, args.episodes, args.out, env_id=args.env,
                      env_kwargs=env_kwargs_from_args(args), seed=args.seed, name=args.name,
-                     progress=not args.no_progress, expert=args.expert)
+                     progress=not args.no_progress, expert=args.expert,
+                     expert_fraction=args.expert_fraction)
     print(f"recorded {r.episodes} episodes ({r.steps:,} steps, {r.successes} successes) of "
           f"{args.policy} on {args.env} as {r.dataset_id} in {r.path}; load it with "
           f"MINARI_DATASETS_PATH={args.out} and minari.load_dataset({r.dataset_id!r})")
@@ -457,6 +458,9 @@ def add_subcommands(add) -> None:
     dem.add_argument("--expert", metavar="CONTROLLER",
                      help="label every state the policy visits with this controller's action "
                           "(DAgger; the info expert_action)")
+    dem.add_argument("--expert-fraction", type=float, default=0.0, metavar="BETA",
+                     help="with --expert: fly each step by the expert's label with "
+                          "probability BETA in [0, 1] (beta-mixture DAgger; default 0)")
     dem.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_import_flag(dem)
     dem.set_defaults(func=cmd_demos)
