@@ -125,7 +125,8 @@ def test_resume_takes_the_caps_terms_and_learning_rate_from_the_config(tmp_path)
 
 
 @pytest.mark.parametrize("name", ["ppo_smooth", "ppo_caps_finetune", "ppo_caps_finetune_nofuel",
-                                  "ppo_caps_strong", "ppo_caps_off", "ppo_caps_slow"])
+                                  "ppo_caps_strong", "ppo_caps_off", "ppo_caps_slow",
+                                  "ppo_dagger_caps", "ppo_dagger_off"])
 def test_packaged_caps_configs_load(name):
     """Each packaged CAPS config passes the config checks (its arguments are CAPSPPO's,
     its env kwargs valid) and says what it sets."""
@@ -133,8 +134,28 @@ def test_packaged_caps_configs_load(name):
     cfg = load_agent_config(name, algo="ppo_caps")
     assert cfg.algo == "ppo_caps" and cfg.env_id == "prox_env/ProxOps-v1"
     assert {"caps_temporal", "caps_spatial", "caps_sigma"} <= set(cfg.hyperparams)
-    if name == "ppo_caps_off":
+    if name in ("ppo_caps_off", "ppo_dagger_off"):
         assert cfg.hyperparams["caps_temporal"] == cfg.hyperparams["caps_spatial"] == 0.0
+
+
+@pytest.mark.parametrize("name", ["ppo_dagger_caps", "ppo_dagger_off"])
+def test_dagger_fine_tune_configs_keep_the_clones_setup(name):
+    """The fine-tuning configs of a DAgger clone (cloned with ppo_smooth.yaml's model and
+    reward) keep its env, reward, network and every hyperparameter that ``--resume`` keeps
+    from the model file, so the resume is accepted and the clone's value head is valid;
+    only the learning rate and the CAPS terms (RESUME_FROM_CONFIG) may differ, and there
+    is no warm start (the clone is resumed, not re-cloned)."""
+    from prox_env.agents.caps import CAPSPPO
+    from prox_env.agents.config import load_agent_config
+    from prox_env.agents.train import resume_from_config
+    clone, tune = load_agent_config("ppo_smooth", algo="ppo_caps"), \
+        load_agent_config(name, algo="ppo_caps")
+    free = set(resume_from_config(CAPSPPO))
+    assert {k: v for k, v in tune.hyperparams.items() if k not in free} == \
+        {k: v for k, v in clone.hyperparams.items() if k not in free}
+    assert (tune.env_id, tune.env_kwargs, tune.policy_kwargs, tune.normalize) == \
+        (clone.env_id, clone.env_kwargs, clone.policy_kwargs, clone.normalize)
+    assert tune.warm_start is None
 
 
 def test_resume_takes_the_learning_rate_and_refuses_a_kept_hyperparameter(tmp_path):
