@@ -126,7 +126,7 @@ def test_resume_takes_the_caps_terms_and_learning_rate_from_the_config(tmp_path)
 
 @pytest.mark.parametrize("name", ["ppo_smooth", "ppo_caps_finetune", "ppo_caps_finetune_nofuel",
                                   "ppo_caps_strong", "ppo_caps_off", "ppo_caps_slow",
-                                  "ppo_dagger_caps", "ppo_dagger_off"])
+                                  "ppo_dagger", "ppo_dagger_caps", "ppo_dagger_off"])
 def test_packaged_caps_configs_load(name):
     """Each packaged CAPS config passes the config checks (its arguments are CAPSPPO's,
     its env kwargs valid) and says what it sets."""
