@@ -31,7 +31,6 @@ is faster) and ~16 µs with the serial loop; the single env's own kernel is ~16 
 
 from __future__ import annotations
 
-import copy
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -44,13 +43,17 @@ from gymnasium.vector.utils import batch_space
 from ..scenario.config import Scenario
 from .env_setup import (EnvOptions, as_action, check_reset_position, make_setup, make_spaces,
                         reset_info, step_info)
-from ..task.episode import EpisodeConditions, episode_arrays, sample_episode
+from ..scenario import streams
+from ..task.episode import (CONDITION_SIZE, EpisodeConditions, batch_draw_supported,
+                            conditions_row, episode_arrays, episode_arrays_batch,
+                            sample_episode, sample_episodes)
 from ..task.kernel import (ACC_SIZE, C_NAV_ON, INFO_COLUMNS, METRIC_COLUMNS, O_ATT_ERR, O_POS_ERR,
                            O_REWARD, O_T, O_U_APPLIED, OUT_SIZE, REWARD_COLUMNS, STATUS_COLLISION,
                            STATUS_NAMES, STATUS_RUNNING, STATUS_TIME_LIMIT, STEP_VECTORS,
                            first_bad_action, policy_snapshot, start_record,
+                           start_record_rows_parallel, start_record_rows_serial,
                            transition_batch_parallel, transition_batch_serial)
-from ..physics.layout import PARAM_SIZE, STATE_SIZE
+from ..physics.layout import P_NAV_KEY, PARAM_SIZE, STATE_SIZE
 from ..task.observation import OBS_SIZE
 from ..task.navigation import navigation_key
 from ..task.scoring import is_success
@@ -125,6 +128,10 @@ class ProxOpsVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, n)
         self.parallel = bool(parallel)
         self._batch = transition_batch_parallel if self.parallel else transition_batch_serial
+        self._start_rows = start_record_rows_parallel if self.parallel else start_record_rows_serial
+        # the batched reset (task.episode.sample_episodes) where it reproduces the row path
+        self._batched = batch_draw_supported(self.setup.scenario, self.setup.randomization,
+                                             self.setup.pinned)
         self._lean = self.setup.options.info == "lean"
         self._cfg = self.setup.cfg
         self._xs = np.zeros((n, STATE_SIZE))
@@ -135,10 +142,16 @@ class ProxOpsVectorEnv(VectorEnv):
         self._outs = np.zeros((n, OUT_SIZE))
         self._status = np.full(n, STATUS_RUNNING, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)  # finished last step (autoreset due)
-        self._rngs: list[np.random.Generator | None] = [None] * n
+        # each row's generator, a PCG64 state (scenario.streams; _has_stream: created)
+        self._streams = np.zeros((n, streams.STREAM_WORDS), dtype=np.uint64)
+        self._has_stream = np.zeros(n, dtype=bool)
         self._seeds: list[int | None] = [None] * n
         self._started = False
-        self.conditions: list[EpisodeConditions | None] = [None] * n
+        # each row's conditions: an object (row path), or None and the row of _cond
+        # (batched path, built when asked for)
+        self._conds: list[EpisodeConditions | None] = [None] * n
+        self._cond = np.zeros((n, CONDITION_SIZE))
+        self._cond_in_array = np.zeros(n, dtype=bool)
 
     # ---------------------------------------------------------------- properties
     @property
@@ -176,6 +189,13 @@ class ProxOpsVectorEnv(VectorEnv):
         return step_info(self._outs[i].tolist(), int(self._status[i]))
 
     @property
+    def conditions(self) -> list[EpisodeConditions | None]:
+        """Each row's :class:`~prox_env.task.episode.EpisodeConditions` of its current
+        episode (None before its first reset)."""
+        return [conditions_row(self._cond[i]) if self._cond_in_array[i] else c
+                for i, c in enumerate(self._conds)]
+
+    @property
     def np_random_seed(self) -> tuple[int | None, ...]:
         """The seed each row's generator was created from (None before its first reset),
         like ``SyncVectorEnv.np_random_seed``."""
@@ -189,19 +209,15 @@ class ProxOpsVectorEnv(VectorEnv):
                                self.setup.p_f, self._cfg, self._accs[i], truth)
 
     # ---------------------------------------------------------------- resets
-    def _draw_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None,
-                  keep_row: bool = True):
-        """(generator, its seed, conditions, navigation key) of row i's next episode;
-        ``keep_row``: without changing the row (its own generator is copied before drawing
-        from it; ``reset``, which draws every row before committing any). An autoreset
-        (``keep_row=False``) draws from the row's generator itself: the same draws, without
-        the copy (~50 µs a row, a sixth of an autoreset's Python)."""
-        if seed is not None or self._rngs[i] is None:
+    def _draw_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None):
+        """(generator, its seed, conditions, navigation key) of row i's next episode,
+        without changing the row: the row path (:func:`sample_episode` on a NumPy
+        generator in the row's stream state, a new object; reset options, pinned
+        conditions and the settings :func:`batch_draw_supported` refuses)."""
+        if seed is not None or not self._has_stream[i]:
             rng, rng_seed = seeding.np_random(seed)
-        elif keep_row:
-            rng, rng_seed = copy.deepcopy(self._rngs[i]), self._seeds[i]
         else:
-            rng, rng_seed = self._rngs[i], self._seeds[i]
+            rng, rng_seed = streams.to_generator(self._streams[i]), self._seeds[i]
         key = navigation_key(rng) if self._cfg[C_NAV_ON] != 0.0 else None
         cond = sample_episode(rng, self.setup.scenario, self.setup.randomization, options,
                               fixed=self.setup.pinned)
@@ -211,17 +227,61 @@ class ProxOpsVectorEnv(VectorEnv):
 
     def _commit_row(self, i: int, rng, rng_seed, cond: EpisodeConditions,
                     key: int | None) -> None:
-        self._rngs[i], self._seeds[i] = rng, rng_seed
+        streams.from_generator(rng, self._streams[i])
+        self._has_stream[i], self._seeds[i] = True, rng_seed
         self._xs[i], self._ps[i] = episode_arrays(self.setup.scenario, cond, key)
-        self.conditions[i] = cond
+        self._conds[i], self._cond_in_array[i] = cond, False
         self._ks[i] = 0
         self._status[i] = STATUS_RUNNING
         start_record(self._xs[i], self._ps[i], self._cfg, self._obs[i], self._outs[i],
                      self._accs[i])
 
-    def _reset_row(self, i: int, seed: int | None, options: Mapping[str, Any] | None) -> None:
-        """Draw and commit row i's next episode at once (the autoresets of ``step``)."""
-        self._commit_row(i, *self._draw_row(i, seed, options, keep_row=False))
+    def _reset_rows(self, rows: np.ndarray, seeds: Sequence[int | None] | None) -> None:
+        """Draw and commit the next episode of each row in ``rows`` (int array) at once,
+        ``seeds[j]`` seeding row ``rows[j]`` (None: its own generator, or a fresh random
+        one before its first episode): the batched path where it applies (every row's
+        draws in compiled code on its PCG64 state, the arrays packed by stacked NumPy,
+        the same numbers as the row path), else row by row. Only a bad option can raise
+        (row path), before any row changes."""
+        if not self._batched:
+            drawn = [(int(i), self._draw_row(int(i), None if seeds is None else seeds[j],
+                                             None)) for j, i in enumerate(rows)]
+            for i, row in drawn:
+                self._commit_row(i, *row)
+            return
+        st = self._streams[rows]  # a copy: drawn on, committed below
+        new_seeds = [self._seeds[i] for i in rows]
+        compiled, compiled_seeds = [], []
+        for j, i in enumerate(rows):
+            s = None if seeds is None else seeds[j]
+            if s is not None and s < streams.MAX_COMPILED_SEED:
+                compiled.append(j)
+                compiled_seeds.append(s)
+                new_seeds[j] = s
+            elif s is not None or not self._has_stream[i]:
+                rng, new_seeds[j] = seeding.np_random(s)  # a big seed, or OS entropy
+                streams.from_generator(rng, st[j])
+        if compiled:
+            part = np.empty((len(compiled), streams.STREAM_WORDS), dtype=np.uint64)
+            streams.seed_streams(np.array(compiled_seeds, dtype=np.uint64), part)
+            st[compiled] = part
+        keys = ([navigation_key(streams.to_generator(s)) for s in st]
+                if self._cfg[C_NAV_ON] != 0.0 else None)
+        cond = sample_episodes(st, np.arange(len(rows)), self.setup.scenario,
+                               self.setup.randomization)
+        xs, ps = np.empty((len(rows), STATE_SIZE)), np.empty((len(rows), PARAM_SIZE))
+        episode_arrays_batch(self.setup.scenario, cond, xs, ps)
+        if keys is not None:
+            ps[:, P_NAV_KEY] = np.array(keys, dtype=float)
+        self._streams[rows], self._has_stream[rows] = st, True
+        for j, i in enumerate(rows):
+            self._seeds[i], self._conds[i] = new_seeds[j], None
+        self._cond[rows], self._cond_in_array[rows] = cond, True
+        self._xs[rows], self._ps[rows] = xs, ps
+        self._ks[rows] = 0
+        self._status[rows] = STATUS_RUNNING
+        self._start_rows(rows, self._xs, self._ps, self._cfg, self._obs, self._outs,
+                         self._accs)
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None):
@@ -258,9 +318,13 @@ class ProxOpsVectorEnv(VectorEnv):
                                  f"got {mask!r}")
             if not mask.any():
                 raise ValueError("options['reset_mask'] must select at least one row")
-        drawn = [(int(i), self._draw_row(int(i), seeds[i], options)) for i in np.flatnonzero(mask)]
-        for i, row in drawn:
-            self._commit_row(i, *row)
+        rows = np.flatnonzero(mask)
+        if options:  # pinned values: the row path
+            drawn = [(int(i), self._draw_row(int(i), seeds[i], options)) for i in rows]
+            for i, row in drawn:
+                self._commit_row(i, *row)
+        else:
+            self._reset_rows(rows, [seeds[i] for i in rows])
         self._needs_reset[mask] = False
         self._started = True
         return self._obs.copy(), self._reset_infos(mask)
@@ -361,12 +425,11 @@ class ProxOpsVectorEnv(VectorEnv):
                     final_obs[i] = self._obs[i].copy()
                 infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
                 infos["final_info"], infos["_final_info"] = self._step_infos(done), done.copy()
-                for i in np.flatnonzero(done):
-                    self._reset_row(int(i), None, None)
+                self._reset_rows(np.flatnonzero(done), None)
             stepped = active & ~done  # the others' top-level info is their reset info
         else:
-            for i in np.flatnonzero(to_reset):  # NEXT_STEP: last step's finished rows
-                self._reset_row(int(i), None, None)
+            if to_reset.any():  # NEXT_STEP: last step's finished rows
+                self._reset_rows(np.flatnonzero(to_reset), None)
             self._needs_reset = done
             stepped = active
         if self._lean:  # running rows: status and t; ended and reset rows: full infos

@@ -263,6 +263,35 @@ class Layout:
             out[f.slice] = arr.reshape(-1)
         return out
 
+    def pack_rows(self, out: np.ndarray, values: Mapping[str, object]) -> np.ndarray:
+        """:meth:`pack_into` for many rows at once: ``out`` (n, size); each value is the
+        field's value for every row (its shape, or flat; broadcast) or one per row
+        (``(n,) + shape`` or ``(n, size)``); a nested layout takes a mapping packed the
+        same way. Returns ``out``. The same fields and checks as :meth:`pack`."""
+        if out.ndim != 2 or out.shape[1] != self._size:
+            raise ValueError(f"{self.title}: pack_rows needs an (n, {self._size}) array, "
+                             f"got shape {out.shape}")
+        if values.keys() != self._by_name.keys():
+            self.pack_into(np.empty(self._size), values)  # raises, naming the fields
+        n = out.shape[0]
+        for f in self._fields:
+            v = values[f.name]
+            if f.layout is not None and isinstance(v, Mapping):
+                f.layout.pack_rows(out[:, f.slice], v)
+                continue
+            arr = np.asarray(v)
+            if arr.dtype.kind not in _REAL_KINDS:
+                raise ValueError(f"{self.title}: {f.name} must be real numbers, got dtype "
+                                 f"{arr.dtype}")
+            if arr.shape in (f.shape, (f.size,)):
+                out[:, f.slice] = arr.reshape(1, -1)
+            elif arr.shape in ((n,) + f.shape, (n, f.size)):
+                out[:, f.slice] = arr.reshape(n, -1)
+            else:
+                raise ValueError(f"{self.title}: {f.name} must have shape {f.shape} or "
+                                 f"{(n,) + f.shape}, got {arr.shape}")
+        return out
+
     def unpack(self, array) -> dict:
         """The fields of ``array`` (shape ``(..., size)``: leading axes are kept) by
         name: a scalar field as a float (an array over the leading axes), a block as

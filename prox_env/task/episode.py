@@ -46,6 +46,8 @@ arrays.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -55,9 +57,18 @@ import numpy as np
 
 from ..scenario.config import (MAX_RELATIVE_POSITION_M, MAX_RELATIVE_VELOCITY_MPS,
                                MAX_UNCERTAINTY_FACTOR, MIN_UNCERTAINTY_FACTOR, Scenario)
-from ..scenario.derived import initial_state, pack_params, relative_attitude
+from numba import njit
+
+from ..physics.layout import PARAM_LAYOUT, STATE_LAYOUT
+from ..physics.lie import exp_so3
+from ..scenario.derived import (initial_state, leader_initial_rate, leader_initial_state,
+                                pack_params, relative_attitude)
+from ..scenario.streams import standard_normal, uniform
 from ..scenario.validation import (ConfigError, Section, integer, interval, real, vector,
                                    inertia_violation)
+
+#: |axis| below which the drawn attitude axis is redrawn (:func:`_draw`'s loop).
+_MIN_AXIS_NORM = 1e-9
 
 OPTION_KEYS = ("position", "velocity", "attitude_angle_deg", "attitude_axis",
                "angular_velocity", "inertia_factor", "mass_factor", "disturbance_phase")
@@ -208,15 +219,16 @@ def _draw(rng: np.random.Generator, ranges: RandomizationRanges,
     d_vel = rng.uniform(-ranges.velocity_offset_mps, ranges.velocity_offset_mps, 3)
     angle = rng.uniform(*ranges.attitude_angle_deg)
     axis = rng.standard_normal(3)
-    while not np.linalg.norm(axis) > 1e-9:  # measure zero; keeps the axis well defined
+    while not np.linalg.norm(axis) > _MIN_AXIS_NORM:  # measure zero; a well-defined axis
         axis = rng.standard_normal(3)
     axis = axis / np.linalg.norm(axis)
     d_rate = rng.uniform(-ranges.angular_velocity_offset_radps,
                          ranges.angular_velocity_offset_radps, 3)
     J_nom = np.asarray(scenario.follower.inertia_nominal, dtype=float)
+    checked = _inertia_draw_checked(ranges, scenario)  # False: every draw proven physical
     for _ in range(ranges.max_inertia_draws):
         f = rng.uniform(*ranges.inertia_factor, 3)
-        if inertia_is_physical(scaled_inertia(J_nom, f)):
+        if not checked or inertia_is_physical(scaled_inertia(J_nom, f)):
             break
     else:
         raise RuntimeError(
@@ -264,3 +276,178 @@ def episode_arrays(scenario: Scenario, conditions: EpisodeConditions | None = No
                     follower_mass=c.follower_mass(scenario),
                     disturbance_phase=c.disturbance_phase, navigation_key=navigation_key)
     return x0, p
+
+
+# ----------------------------------------------------------------- many episodes at once
+# The vector env's reset draws and packs every row's episode here, on the rows' PCG64
+# states (:mod:`prox_env.scenario.streams`): the same draws, in the same order, as
+# :func:`sample_episode` with each row's generator, and the arrays of :func:`episode_arrays`
+# from the same NumPy operations applied to stacks (a stacked ``matmul`` / ``inv`` runs the
+# same BLAS / LAPACK call on every 3x3 slice as the row's own ``@`` / ``inv``), bit for bit
+# (``tests/test_batch_reset.py``). :func:`batch_draw_supported` says which settings take it;
+# the others take the row path.
+
+#: One row of :func:`sample_episodes`: each condition's columns, in the order of the draws.
+CONDITION_COLUMNS = (("position", slice(0, 3)), ("velocity", slice(3, 6)),
+                     ("attitude_angle_deg", 6), ("attitude_axis", slice(7, 10)),
+                     ("angular_velocity", slice(10, 13)), ("inertia_factor", slice(13, 16)),
+                     ("mass_factor", 16), ("disturbance_phase", 17))
+#: Columns of one row of :func:`sample_episodes`.
+CONDITION_SIZE = 18
+#: Relative margin by which every corner of the inertia-factor box must satisfy the
+#: triangle inequality for :func:`inertia_box_always_physical` (far above the rounding of
+#: a moment, ~1e-16, and above the 1e-12 slack of the check).
+INERTIA_BOX_MARGIN = 1e-9
+
+
+@functools.lru_cache(maxsize=64)
+def inertia_box_always_physical(J_nom: tuple, low: float, high: float) -> bool:
+    """True when EVERY factor draw f in [low, high]^3 gives a physical J_true = D J_nom D:
+    proven, not sampled, for a diagonal J_nom (then J_true = diag(f_i J_ii), whose
+    principal moments are its diagonal: each triangle inequality f_a J_a <= f_b J_b + f_c J_c
+    is linear in f, so it holds on the whole box when it holds at the 8 corners, here with
+    the relative margin :data:`INERTIA_BOX_MARGIN`; positive definite as low > 0 and
+    J_ii > 0). False otherwise (a non-diagonal J_nom, or a box with a corner near or past
+    the boundary): each draw is then checked by :func:`inertia_is_physical`."""
+    J = np.asarray(J_nom, dtype=float)
+    if not (low > 0.0 and np.array_equal(J, np.diag(np.diag(J))) and (np.diag(J) > 0).all()):
+        return False
+    d = np.diag(J)
+    for corner in itertools.product((low, high), repeat=3):
+        m = np.asarray(corner) * d
+        for a in range(3):
+            if not m[a] <= (m.sum() - m[a]) * (1.0 - INERTIA_BOX_MARGIN) \
+                    - INERTIA_BOX_MARGIN * m.sum():
+                return False
+    return True
+
+
+def _inertia_draw_checked(ranges: RandomizationRanges, scenario: Scenario) -> bool:
+    """Whether each inertia-factor draw must be checked (not proven by the box)."""
+    return not inertia_box_always_physical(scenario.follower.inertia_nominal,
+                                           *ranges.inertia_factor)
+
+
+def batch_draw_supported(scenario: Scenario, ranges: RandomizationRanges | None,
+                         fixed: Mapping[str, Any] | None) -> bool:
+    """Whether :func:`sample_episodes` / :func:`episode_arrays_batch` reproduce the row path
+    for these settings: randomised, nothing pinned, Table 2 velocities in leader axes and
+    an inertia box proven physical (:func:`inertia_box_always_physical`)."""
+    return (ranges is not None and not fixed and scenario.initial_relative.frame == "leader"
+            and not _inertia_draw_checked(ranges, scenario))
+
+
+@njit(cache=True)
+def _draw_rows(streams, rows, half_widths, pairs, out):
+    """The raw draws of :func:`_draw` for ``streams[rows[j]]`` into ``out[j]`` (offsets,
+    angle, unnormalised axis, factors): half_widths = (position, velocity, rate),
+    pairs (4, 2) = (angle, inertia factor, mass factor, phase) ranges."""
+    for j in range(rows.shape[0]):
+        s = streams[rows[j]]
+        o = out[j]
+        for k in range(3):
+            o[k] = uniform(s, -half_widths[0], half_widths[0])
+        for k in range(3):
+            o[3 + k] = uniform(s, -half_widths[1], half_widths[1])
+        o[6] = uniform(s, pairs[0, 0], pairs[0, 1])
+        while True:
+            for k in range(3):
+                o[7 + k] = standard_normal(s)
+            if math.sqrt(o[7] * o[7] + o[8] * o[8] + o[9] * o[9]) > _MIN_AXIS_NORM:
+                break
+        for k in range(3):
+            o[10 + k] = uniform(s, -half_widths[2], half_widths[2])
+        for k in range(3):
+            o[13 + k] = uniform(s, pairs[1, 0], pairs[1, 1])
+        o[16] = uniform(s, pairs[2, 0], pairs[2, 1])
+        o[17] = uniform(s, pairs[3, 0], pairs[3, 1])
+
+
+def _norm_rows(a: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm`` of each row of ``a`` (n, 3) as the row's own call computes it
+    (the square root of the same BLAS dot, through a stacked matmul)."""
+    return np.sqrt(np.matmul(a[:, None, :], a[:, :, None])[:, 0, 0])
+
+
+def _mv(M: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """M @ v for each row v of ``V`` (n, 3); M (3, 3) or (n, 3, 3): the row's own gemv."""
+    return np.matmul(M, V[:, :, None])[:, :, 0]
+
+
+def sample_episodes(streams: np.ndarray, rows: np.ndarray, scenario: Scenario,
+                    ranges: RandomizationRanges) -> np.ndarray:
+    """The episode conditions :func:`sample_episode` draws with each row's generator, for
+    ``streams[rows]`` (PCG64 states, advanced in place), as an (len(rows),
+    :data:`CONDITION_SIZE`) array (:data:`CONDITION_COLUMNS`); needs
+    :func:`batch_draw_supported`."""
+    raw = np.empty((len(rows), CONDITION_SIZE))
+    _draw_rows(streams, np.asarray(rows, dtype=np.int64),
+               np.array([ranges.position_offset_m, ranges.velocity_offset_mps,
+                         ranges.angular_velocity_offset_radps]),
+               np.array([ranges.attitude_angle_deg, ranges.inertia_factor, ranges.mass_factor,
+                         ranges.disturbance_phase_s], dtype=float), raw)
+    rel = scenario.initial_relative
+    cond = raw  # in place, column by column as _draw composes them
+    cond[:, 0:3] = np.asarray(rel.position) + raw[:, 0:3]
+    cond[:, 3:6] = np.asarray(rel.velocity) + raw[:, 3:6]
+    axis = raw[:, 7:10]
+    cond[:, 7:10] = axis / _norm_rows(axis)[:, None]
+    cond[:, 10:13] = np.asarray(rel.angular_velocity) + raw[:, 10:13]
+    return cond
+
+
+def conditions_row(row: np.ndarray) -> EpisodeConditions:
+    """The :class:`EpisodeConditions` of one row of :func:`sample_episodes`."""
+    values = row.tolist()
+    return EpisodeConditions(**{name: (tuple(values[c]) if isinstance(c, slice) else values[c])
+                                for name, c in CONDITION_COLUMNS})
+
+
+@njit(cache=True)
+def _exp_so3_rows(theta, out):
+    """exp_so3 of each row of ``theta`` (n, 3) into ``out`` (n, 3, 3)."""
+    for i in range(theta.shape[0]):
+        out[i] = exp_so3(theta[i])
+
+
+def episode_arrays_batch(scenario: Scenario, cond: np.ndarray, xs: np.ndarray,
+                         ps: np.ndarray) -> None:
+    """:func:`episode_arrays` (without navigation errors) of each row of ``cond`` (from
+    :func:`sample_episodes`) into the rows of ``xs`` (n, 36) and ``ps`` (n, PARAM_SIZE):
+    the same operations on stacks, bit for bit."""
+    n = cond.shape[0]
+    X, X_dot, omega_L = cond[:, 0:3], cond[:, 3:6], cond[:, 10:13]
+    # relative_attitude: unit_axis, then exp_so3(radians(angle) * axis)
+    axis = cond[:, 7:10]
+    axis = axis / np.max(np.abs(axis), axis=1)[:, None]
+    axis = axis / _norm_rows(axis)[:, None]
+    Q = np.empty((n, 3, 3))
+    _exp_so3_rows(np.ascontiguousarray((cond[:, 6] * (math.pi / 180.0))[:, None] * axis), Q)
+    # initial_state (leader frame)
+    R0, b0, v0 = leader_initial_state(scenario)
+    Omega0 = leader_initial_rate(scenario, omega_L)
+    if Omega0.ndim == 1:
+        Omega0 = np.broadcast_to(Omega0, (n, 3))
+    nu0 = R0.T @ v0
+    QT = Q.transpose(0, 2, 1)
+    omega_tilde = _mv(QT, omega_L)
+    cross = np.stack([Omega0[:, 1] * X[:, 2] - Omega0[:, 2] * X[:, 1],
+                      Omega0[:, 2] * X[:, 0] - Omega0[:, 0] * X[:, 2],
+                      Omega0[:, 0] * X[:, 1] - Omega0[:, 1] * X[:, 0]], axis=1)  # cross3
+    v = _mv(R0, X_dot + nu0 + cross)
+    STATE_LAYOUT.pack_rows(xs, dict(
+        leader=dict(R=R0, b=b0, Omega=Omega0, v=v0),
+        follower=dict(R=np.matmul(R0, Q), b=b0 + _mv(R0, X),
+                      Omega=omega_tilde + _mv(QT, Omega0), v=v)))
+    # pack_params: the scenario's constants, the row's true inertia, mass and phase
+    f = cond[:, 13:16]
+    F = np.sqrt(f[:, :, None] * f[:, None, :])  # scaled_inertia
+    F[:, [0, 1, 2], [0, 1, 2]] = f
+    J1 = F * np.asarray(scenario.follower.inertia_nominal, dtype=float)
+    template = pack_params(scenario, follower_inertia=J1[0], follower_mass=1.0,
+                           disturbance_phase=0.0)
+    values = PARAM_LAYOUT.unpack(template)
+    values.update(follower_j=J1, follower_jinv=np.linalg.inv(J1),
+                  follower_m=cond[:, 16] * scenario.follower.mass_nominal,
+                  dist_phase=cond[:, 17])
+    PARAM_LAYOUT.pack_rows(ps, values)

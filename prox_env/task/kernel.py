@@ -702,6 +702,19 @@ def start_record(x, p, cfg, obs, out, acc) -> int:
     return law_status
 
 
+def _start_record_rows(rows, xs, ps, cfg, obs, outs, accs):
+    """:func:`start_record` of each row in ``rows`` (the vector env's reset rows)."""
+    for j in prange(rows.shape[0]):
+        i = rows[j]
+        start_record(xs[i], ps[i], cfg, obs[i], outs[i], accs[i])
+
+
+#: :func:`_start_record_rows` on numba threads / as a plain loop (the vector env's
+#: ``parallel`` option, as its steps).
+start_record_rows_parallel = njit(cache=True, parallel=True)(_start_record_rows)
+start_record_rows_serial = njit(cache=True)(_start_record_rows)
+
+
 @njit(cache=True)
 def first_bad_action(actions, active, cfg):
     """Index of the first active row whose action (or action * limits) has a non-finite
