@@ -73,7 +73,8 @@ def _vec_loop_times(venv, actions, repeats: int = 3) -> tuple[float, float, floa
     vector env ``venv`` through ``actions`` (drawn in advance), after one untimed run.
     ``total`` is what :func:`_env_loop_time` measures (the reset and the steps of one
     run; the best run's), ``reset`` and ``steps`` the best of each part on its own: the
-    reset of every row is Python, serial whatever ``parallel`` says, so it weighs on a
+    reset of every row (the batched reset: draws in one compiled serial loop, the arrays
+    by stacked NumPy, the initial observations on ``parallel``'s threads) weighs on a
     threads / serial ratio that times both."""
     best = [float("inf")] * 3
     for i in range(repeats + 1):
@@ -142,7 +143,7 @@ def bench_env(env_id: str = "prox_env/ProxOps-v0", *, steps: int = 20_000,
         figures[f"{prefix}_stepping_vs_serial"] = (
             figures[f"{prefix}_stepping_steps_per_s"]
             / figures[f"{prefix}_serial_stepping_steps_per_s"])
-        # the serial loop's time that is the reset of every row (Python, never threaded)
+        # the serial loop's time that is the reset of every row
         figures[f"{prefix}_serial_reset_share"] = (figures[f"{prefix}_serial_reset_ms"] / 1e3
                                                    * figures[f"{prefix}_serial_steps_per_s"]
                                                    / (vec_steps * num_envs))

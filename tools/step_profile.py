@@ -8,7 +8,8 @@ Usage (from the repository root)::
 ``--cpu`` times by the process's CPU time instead of the wall clock (for a shared,
 loaded machine: what other processes take is then not counted). ``--vector`` adds the
 native vector env of each id at N = 256 (what ``prox-env bench``'s ``vec_env*`` figures
-time): one reset of every row, the batch kernel alone threaded and serial (per row), and
+time): one reset of every row (threaded, serial loop, and the row path that reset options
+take; with a cProfile of each), the batch kernel alone threaded and serial (per row), and
 the Python side of its ``step``; under ``--cpu`` the threaded kernel's figure is the CPU
 time of both threads (its excess over the serial one is the threads' overhead).
 
@@ -266,12 +267,17 @@ def profile_vector(env_id: str, num_envs: int = 256, repeats: int = 30) -> dict:
         restore(v.unwrapped)
         v.step(a)
 
-    def best(fn):
-        return min(timeit.repeat(fn, number=1, repeat=repeats, timer=TIMER)) * 1e6
+    def best(fn, n=repeats):
+        return min(timeit.repeat(fn, number=1, repeat=n, timer=TIMER)) * 1e6
 
     batch(kernel.transition_batch_parallel)
     batch(kernel.transition_batch_serial)
-    fig = {"reset of every row": best(lambda: serial.reset(seed=0))}
+    fig = {"reset of every row, threads": best(lambda: threaded.reset(seed=0)),
+           "reset of every row, serial loop": best(lambda: serial.reset(seed=0))}
+    batched = serial.unwrapped._batched
+    serial.unwrapped._batched = False  # the row path (reset options, pinned conditions)
+    fig["reset of every row, row path"] = best(lambda: serial.reset(seed=0), max(3, repeats // 5))
+    serial.unwrapped._batched = batched
     for v in (threaded, serial):  # back to stepping state after the resets
         v.reset(seed=0)
         v.step(a)
@@ -289,6 +295,20 @@ def profile_vector(env_id: str, num_envs: int = 256, repeats: int = 30) -> dict:
           f"numba threads: {numba.get_num_threads()})")
     for key, value in fig.items():
         print(f"  {key:52s} ({value / num_envs:6.3f} per row) {value:9.1f}")
+    for label, path_batched, n in (("batched", batched, 20), ("row path", False, 3)):
+        serial.unwrapped._batched = path_batched
+        pr = cProfile.Profile()
+        pr.enable()
+        for _ in range(n):
+            serial.reset(seed=0)
+        pr.disable()
+        s = io.StringIO()
+        pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(8)
+        lines = [ln for ln in s.getvalue().splitlines() if ln.strip()]
+        print(f"  cProfile of {n} resets of every row, serial loop, {label} (tottime):")
+        for ln in lines[2:14]:
+            print("   ", ln[:150])
+    serial.unwrapped._batched = batched
     threaded.close()
     serial.close()
     return fig

@@ -7,9 +7,14 @@
 Row i is exactly a :class:`~prox_env.envs.env.ProxOpsEnv` with the same constructor
 arguments (the one :class:`~prox_env.envs.env_setup.EnvOptions` schema): the batch kernels of
 :mod:`prox_env.task.kernel` run the env's own :func:`~prox_env.task.kernel.transition` on every row (RK4, relative state, observation,
-reward terms), and resets draw through the same :func:`prox_env.task.episode.sample_episode`
+reward terms), and resets draw what :func:`prox_env.task.episode.sample_episode` draws
 with one ``np_random`` per row; ``reset(seed=s)`` seeds row i with s + i, as
-:class:`gymnasium.vector.SyncVectorEnv` does. Observations, rewards, flags and the
+:class:`gymnasium.vector.SyncVectorEnv` does. Each row's generator is held as its PCG64
+state (:mod:`prox_env.scenario.streams`), and a reset or autoreset of many rows draws and
+packs them together (:func:`prox_env.task.episode.sample_episodes`,
+:func:`~prox_env.task.episode.episode_arrays_batch`: compiled draws, stacked NumPy, the
+same numbers as the row path); reset options, pinned conditions and the settings
+:func:`~prox_env.task.episode.batch_draw_supported` refuses go row by row. Observations, rewards, flags and the
 ``infos`` (Gymnasium's vector convention: each key an array over rows plus a ``_key``
 mask, nested for ``metrics``; ``final_obs`` / ``final_info`` in SAME_STEP mode) are
 those of a ``SyncVectorEnv`` over N single envs, value for value (with ``info="lean"``,
@@ -71,9 +76,10 @@ OMP_WAIT_POLICY_DEFAULT = "PASSIVE"
 os.environ.setdefault("OMP_WAIT_POLICY", OMP_WAIT_POLICY_DEFAULT)
 
 
-#: Most rows one vector env serves. A reset draws and packs every row in Python and a step
+#: Most rows one vector env serves. A reset draws and packs every row and a step
 #: integrates every row; measured on this project's 2-core machine under a load average of
-#: ~16 (other jobs running): a reset ~2 ms a row, a 1 s control step ~65 us a row, ~3.4 kB
+#: ~16 (other jobs running), before the batched reset: a reset ~2 ms a row (row path; the
+#: batched one is ~50 times cheaper), a 1 s control step ~65 us a row, ~3.4 kB
 #: of Python objects a row (tracemalloc). At 16,384 rows a reset took ~35 s and a step ~1 s
 #: there; a million rows would take ~35 min a reset and ~1 min a step, without a word. More
 #: episodes: a campaign, whose chunks are vector envs of at most 10,000 rows.
