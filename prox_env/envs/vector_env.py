@@ -158,6 +158,7 @@ class ProxOpsVectorEnv(VectorEnv):
         self._conds: list[EpisodeConditions | None] = [None] * n
         self._cond = np.zeros((n, CONDITION_SIZE))
         self._cond_in_array = np.zeros(n, dtype=bool)
+        self._conditions: list[EpisodeConditions | None] | None = None  # conditions' list
 
     # ---------------------------------------------------------------- properties
     @property
@@ -198,8 +199,10 @@ class ProxOpsVectorEnv(VectorEnv):
     def conditions(self) -> list[EpisodeConditions | None]:
         """Each row's :class:`~prox_env.task.episode.EpisodeConditions` of its current
         episode (None before its first reset)."""
-        return [conditions_row(self._cond[i]) if self._cond_in_array[i] else c
-                for i, c in enumerate(self._conds)]
+        if self._conditions is None:  # built once per reset / autoreset, when asked for
+            self._conditions = [conditions_row(self._cond[i]) if self._cond_in_array[i] else c
+                                for i, c in enumerate(self._conds)]
+        return self._conditions
 
     @property
     def np_random_seed(self) -> tuple[int | None, ...]:
@@ -237,6 +240,7 @@ class ProxOpsVectorEnv(VectorEnv):
         self._has_stream[i], self._seeds[i] = True, rng_seed
         self._xs[i], self._ps[i] = episode_arrays(self.setup.scenario, cond, key)
         self._conds[i], self._cond_in_array[i] = cond, False
+        self._conditions = None
         self._ks[i] = 0
         self._status[i] = STATUS_RUNNING
         start_record(self._xs[i], self._ps[i], self._cfg, self._obs[i], self._outs[i],
@@ -283,6 +287,7 @@ class ProxOpsVectorEnv(VectorEnv):
         for j, i in enumerate(rows):
             self._seeds[i], self._conds[i] = new_seeds[j], None
         self._cond[rows], self._cond_in_array[rows] = cond, True
+        self._conditions = None
         self._xs[rows], self._ps[rows] = xs, ps
         self._ks[rows] = 0
         self._status[rows] = STATUS_RUNNING
