@@ -355,7 +355,8 @@ API_PAGES = {
                       "toolkit behind every user-facing value, and the quantities derived "
                       "from a scenario (`prox_env/scenario/`).",
                       ["prox_env.scenario", "prox_env.scenario.config",
-                       "prox_env.scenario.validation", "prox_env.scenario.derived"]),
+                       "prox_env.scenario.validation", "prox_env.scenario.derived",
+                       "prox_env.scenario.streams"]),
     "api/physics.md": ("Physics", "The SE(3) toolkit, the orbit, the truth model and its "
                        "integrator, the actuators, the relative state and the flat array "
                        "layouts (`prox_env/physics/`; [the model](../model.md) is the "
