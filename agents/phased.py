@@ -26,6 +26,12 @@ import numpy as np
 PHASE_ENTRY = "phase clip=2"
 #: The subfolder of a guidance agent's folder that holds its capture agent.
 CAPTURE_FOLDER = "capture"
+#: Entries of :func:`~prox_env.agents.demos.interface_of` that are the task's timing (the
+#: control period and the RK4 step), not the action path: a capture agent flies a task at
+#: another control period (the robustness variants "control period 0.5 s" / "2 s") as the
+#: same agent flies it alone (``prox-env robustness --policy residual``: the task's period,
+#: the agent's action path), so :func:`check_capture_agent` does not compare them.
+TASK_TIMING_KEYS = ("control_period", "dt")
 
 
 def _interface_of_spec(record: dict, name: str) -> dict:
@@ -61,7 +67,8 @@ def check_capture_agent(name: str, own_layout: list[str], own_interface: dict,
     ValueError naming ``name``: the env's observation ``layout`` must hold the phase entry
     and start with the capture agent's ``own_layout``, and the env's ``interface``
     (:func:`~prox_env.agents.demos.interface_of`) must be the capture agent's
-    (``own_interface``) in every option but ``guidance``."""
+    (``own_interface``) in every option but ``guidance`` and the task's timing
+    (:data:`TASK_TIMING_KEYS`)."""
     if PHASE_ENTRY not in layout:
         raise ValueError(f"capture agent {name}: the env has no capture phase in its "
                          f"observation (a guidance env's '{PHASE_ENTRY}')")
@@ -69,7 +76,8 @@ def check_capture_agent(name: str, own_layout: list[str], own_interface: dict,
     if not own or layout[:len(own)] != own:
         raise ValueError(f"capture agent {name}: its observation layout ({len(own)} entries) "
                          f"is not the first entries of the env's")
-    diff = [k for k in interface if k != "guidance" and interface[k] != own_interface.get(k)]
+    diff = [k for k in interface if k != "guidance" and k not in TASK_TIMING_KEYS
+            and interface[k] != own_interface.get(k)]
     if diff:
         raise ValueError(f"capture agent {name}: trained on another action path: "
                          + ", ".join(f"{k} {own_interface.get(k)!r} (this env: "

@@ -73,6 +73,14 @@ class MPCSettings(Section):
     #: env's ``guidance.capture_lead_s``, so that its plan arrives before the base law's
     #: forced hand-over. In [0, 1e6], less than the episode's t_f.
     arrival_lead_s: float = 0.0
+    #: Minimum horizon H (s) of a re-plan: when less than H is left to the planned arrival
+    #: (t_f − ``arrival_lead_s``), the plan instead arrives at t + H (at the first leader
+    #: ephemeris point at or after it, at most the episode's t_f), so that a state that is
+    #: late or slow is still flown to the hold point after the nominal arrival instead of
+    #: coasting (a receding horizon: the arrival moves on with t). A teacher for clones
+    #: that arrive late (the guidance env's approach). 0: off (the plans end at the
+    #: nominal arrival and the force is zero after it). In [0, 1e6].
+    min_horizon_s: float = 0.0
     #: The plan's force bound as a fraction κ of φ_max: ‖φ‖ ≤ κ φ_max (a ball, so feasible in
     #: any attitude); 1 − κ is the authority kept for the unknown true mass. In (0, 1].
     force_fraction: float = 0.85
@@ -116,6 +124,7 @@ class MPCSettings(Section):
         self._norm("replan_period_s", real, (">=", 0.01), ("<=", 600.0))
         self._norm("node_spacing_s", real, (">=", 0.1), ("<=", 600.0))
         self._norm("arrival_lead_s", real, (">=", 0.0), ("<=", 1e6))
+        self._norm("min_horizon_s", real, (">=", 0.0), ("<=", 1e6))
         self._norm("force_fraction", real, (">", 0.0), ("<=", 1.0))
         self._norm("first_force_fraction", real, (">=", self.force_fraction), ("<=", 1.0))
         for name in ("terminal_position_weight", "terminal_velocity_weight"):
@@ -152,7 +161,8 @@ class MPC:
             from prox_env.scenario.validation import ConfigError
             raise ConfigError(f"controllers.mpc.arrival_lead_s must be less than t_f "
                               f"({float(integ.tf):g} s), got {s.arrival_lead_s:g}")
-        self.tf = float(integ.tf) - s.arrival_lead_s  # the plans' arrival time
+        self.tf = float(integ.tf) - s.arrival_lead_s  # the plans' (nominal) arrival time
+        self.tf_episode = float(integ.tf)
         self.control_period = float(integ.control_period)
         self.dt_max = float(integ.dt)
         n = max(1, math.ceil(s.replan_period_s / self.control_period - 1e-9))
@@ -206,7 +216,10 @@ class MPC:
             x[off + S_OMEGA:off + S_OMEGA + 3] = xi[:3]
             x[off + S_V:off + S_V + 3] = R @ xi[3:]
         s = self.settings
-        self._eph = leader_ephemeris(x, self._params, snap.t, max(self.tf, snap.t + 1e-6),
+        # with a minimum horizon the plans may end after the nominal arrival: predict the
+        # leader to the episode's t_f (the arrivals are then ephemeris points)
+        end = self.tf_episode if s.min_horizon_s > 0.0 else self.tf
+        self._eph = leader_ephemeris(x, self._params, snap.t, max(end, snap.t + 1e-6),
                                      step=s.ephemeris_step_s, max_dt=self.dt_max)
         self._G = gravity_jacobian(self._eph.b, **self._grav)
         self._target = self._eph.target(self.p_f)
@@ -227,6 +240,33 @@ class MPC:
         head = discretise(self._eph, np.asarray(times), max_step=self.settings.variational_step_s,
                           substeps=self._m, G_eph=self._G, **self._grav)
         return head.join(self._grid.tail(j)) if j < self._grid_times.size - 1 else head
+
+    def _arrival(self, t: float) -> tuple[float, np.ndarray]:
+        """(arrival time, target [r; ṙ] there) of a re-plan at t with a minimum horizon
+        (``min_horizon_s``): the nominal arrival (the target at its nearest ephemeris point,
+        the same time when t_f, the lead and the ephemeris step are whole multiples), or
+        t + H when that is later, moved to the first ephemeris point at or after it (at
+        most the episode's t_f)."""
+        eph = self._eph
+        want = min(max(self.tf, t + self.settings.min_horizon_s), float(eph.t[-1]))
+        k = min(int(np.searchsorted(eph.t, want - 1e-6, "left")), eph.t.size - 1)
+        if want <= self.tf:  # the nominal arrival (at its nearest ephemeris point's pose)
+            k = int(np.argmin(np.abs(eph.t - self.tf)))
+            R, w = eph.R[k], eph.omega[k]
+            return self.tf, np.concatenate((R @ self.p_f, R @ np.cross(w, self.p_f)))
+        p_f = self.p_f
+        R, w = eph.R[k], eph.omega[k]
+        return float(eph.t[k]), np.concatenate((R @ p_f, R @ np.cross(w, p_f)))
+
+    def _horizon_to(self, t: float, arrival: float) -> Discretisation:
+        """The plan's intervals from t to ``arrival`` (minimum-horizon mode): the re-plan
+        period, then a grid of ``node_spacing_s`` from there to the arrival."""
+        first = min(t + self.replan_period, arrival)
+        times = np.concatenate(([t], node_grid(first, arrival, self.settings.node_spacing_s)))
+        if times.size > 2 and times[1] - times[0] <= 1e-9:
+            times = times[1:]
+        return discretise(self._eph, times, max_step=self.settings.variational_step_s,
+                          substeps=self._m, G_eph=self._G, **self._grav)
 
     def _guess(self, disc: Discretisation, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The previous plan's accelerations at the new intervals, and the path they give."""
@@ -254,10 +294,19 @@ class MPC:
         s = self.settings
         R0 = snap.R @ snap.Q.T
         z0 = np.concatenate((R0 @ snap.X, snap.R @ snap.xi[3:] - R0 @ snap.xi0[3:]))
-        if self.tf - snap.t <= 1e-9:
-            self._force_eci = np.zeros(3)
-            return
-        disc = self._horizon(snap.t)
+        if s.min_horizon_s > 0.0:
+            arrival, self._target = self._arrival(snap.t)
+            if arrival - snap.t <= 1e-9:
+                self._force_eci = np.zeros(3)
+                return
+            # the fixed grid while the nominal arrival stands, a fresh one to t + H after
+            disc = (self._horizon(snap.t) if arrival == self.tf
+                    else self._horizon_to(snap.t, arrival))
+        else:
+            if self.tf - snap.t <= 1e-9:
+                self._force_eci = np.zeros(3)
+                return
+            disc = self._horizon(snap.t)
         radius, margin, act = s.keep_out_radius_m, s.keep_out_margin_m, s.keep_out_activation_m
 
         def halfspaces(z, u):

@@ -177,3 +177,39 @@ def test_a_run_ships_for_a_sibling_guidance_id_with_the_same_spaces(tmp_path):
     with pytest.raises(ValueError, match="observation_layout is not the run's"):
         ship(SHIPPED_MODELS / "guidance", tmp_path / "r", final=True,
              env_id="prox_env/ProxOpsResidual-v1")
+
+
+def test_a_capture_agent_is_checked_on_its_action_path_not_the_tasks_timing():
+    """The control period and RK4 step are the task's (the robustness variants fly every
+    policy at 0.5 s and 2 s): they are not compared; any other interface entry is."""
+    from prox_env.agents.phased import TASK_TIMING_KEYS, check_capture_agent
+    layout = ["x", "y", PHASE_ENTRY]
+    own = {"action_path": "residual", "base_law": True, "control_period": 1.0, "dt": 1.0}
+    env = {**own, "control_period": 0.5, "dt": 0.5, "guidance": {"capture_lead_s": 150.0}}
+    assert set(TASK_TIMING_KEYS) == {"control_period", "dt"}
+    assert check_capture_agent("c", ["x", "y"], own, layout, env) == (2, 2)
+    with pytest.raises(ValueError, match="another action path: action_path"):
+        check_capture_agent("c", ["x", "y"], own, layout, {**env, "action_path": "full"})
+
+
+def test_the_shipped_guidance_agent_flies_another_control_period_as_the_residual_agent():
+    """At a control period of 0.5 s (a robustness variant) ``--policy guidance`` loads both
+    networks, and in the capture phase its action is the residual agent's as that agent
+    flies the same period alone (``prox-env robustness --policy residual``)."""
+    from prox_env.agents.phased import PhasedPolicy
+    from prox_env.agents.policies import SHIPPED_MODELS, Policy
+    if not (SHIPPED_MODELS / "guidance" / "capture").is_dir():
+        pytest.skip("no shipped guidance agent")
+    policy = Policy.parse("guidance")
+    env = policy.make_env("prox_env/ProxOps-v0", {"control_period": 0.5})
+    assert env.unwrapped.setup.scenario.integration.control_period == 0.5
+    flown = policy.single(env)
+    assert isinstance(flown, PhasedPolicy)
+    residual = Policy.parse("residual")
+    alone = residual.single(residual.make_env("prox_env/ProxOps-v0", {"control_period": 0.5}))
+    obs, _ = env.reset(seed=SEED)
+    rows = np.repeat(obs[None, :], 3, axis=0)
+    rows[:, flown.phase_index] = 1.0  # the capture phase
+    rows[1, :25] *= 0.5
+    np.testing.assert_allclose(flown.predict(rows)[0], alone.predict(rows[:, :25])[0],
+                               rtol=0, atol=1e-6)

@@ -145,6 +145,41 @@ def test_arrival_lead_ends_the_plans_early():
         MPCSettings(arrival_lead_s=-1.0)
 
 
+def test_min_horizon_keeps_flying_after_the_nominal_arrival():
+    """min_horizon_s H: once less than H is left to t_f - lead, each re-plan arrives at
+    t + H (an ephemeris point, at most t_f) at the hold point as the leader holds it there,
+    so the force does not stop at the nominal arrival; 0 (the default) is the plain MPC."""
+    from prox_env.baselines.optimal import LeaderEphemeris
+    s = apply_overrides(PAPER, {"integration.tf": 30.0, **COARSE,
+                                "controllers.mpc.arrival_lead_s": 10.0,
+                                "controllers.mpc.min_horizon_s": 6.0})
+    mpc = MPC.from_scenario(s)
+    arrivals = []
+    real = mpc._arrival
+
+    def spy(t):
+        out = real(t)
+        arrivals.append((t, out[0]))
+        # the target is the hold point at the arrival, as the ephemeris up to it says
+        k = int(np.searchsorted(mpc._eph.t, out[0] - 1e-9))
+        head = LeaderEphemeris(*(getattr(mpc._eph, f)[:k + 1]
+                                 for f in ("t", "b", "v", "R", "omega")))
+        np.testing.assert_allclose(out[1], head.target(mpc.p_f), rtol=0, atol=1e-12)
+        return out
+
+    mpc._arrival = spy
+    a = simulate(s, mpc)
+    assert len(mpc.replan_s) == 15  # every 2 s, 0 ... 28 s: on after the nominal 20 s
+    for t, arrival in arrivals:
+        assert arrival >= min(max(20.0, t + 6.0), 30.0) - 1e-9
+        assert arrival <= min(max(20.0, t + 6.0) + mpc.settings.ephemeris_step_s, 30.0)
+    after = int(round(20.0 / s.integration.control_period))
+    assert np.abs(a.u_cmd[after:, 3:]).max() > 0.0
+    assert MPCSettings().min_horizon_s == 0.0
+    with pytest.raises(ConfigError, match="controllers.mpc.min_horizon_s"):
+        MPCSettings(min_horizon_s=-1.0)
+
+
 def test_settings_override_at_construction():
     mpc = MPC(MPCSettings(), scenario=PAPER, force_fraction=0.5)
     assert mpc.settings.force_fraction == 0.5
