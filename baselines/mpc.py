@@ -81,6 +81,13 @@ class MPCSettings(Section):
     #: that arrive late (the guidance env's approach). 0: off (the plans end at the
     #: nominal arrival and the force is zero after it). In [0, 1e6].
     min_horizon_s: float = 0.0
+    #: Overrun horizon (s): at the first re-plan at or after the planned arrival (the
+    #: nominal one, t_f − ``arrival_lead_s``, or a later one set by this), the arrival
+    #: moves to t + this (an ephemeris point, at most the episode's t_f) and stays there:
+    #: a state that has not arrived gets one more window of this length to fly to the hold
+    #: point, while the plans of a state that is on time are those of the plain MPC. 0: off.
+    #: In [0, 1e6].
+    overrun_horizon_s: float = 0.0
     #: The plan's force bound as a fraction κ of φ_max: ‖φ‖ ≤ κ φ_max (a ball, so feasible in
     #: any attitude); 1 − κ is the authority kept for the unknown true mass. In (0, 1].
     force_fraction: float = 0.85
@@ -125,6 +132,7 @@ class MPCSettings(Section):
         self._norm("node_spacing_s", real, (">=", 0.1), ("<=", 600.0))
         self._norm("arrival_lead_s", real, (">=", 0.0), ("<=", 1e6))
         self._norm("min_horizon_s", real, (">=", 0.0), ("<=", 1e6))
+        self._norm("overrun_horizon_s", real, (">=", 0.0), ("<=", 1e6))
         self._norm("force_fraction", real, (">", 0.0), ("<=", 1.0))
         self._norm("first_force_fraction", real, (">=", self.force_fraction), ("<=", 1.0))
         for name in ("terminal_position_weight", "terminal_velocity_weight"):
@@ -182,6 +190,12 @@ class MPC:
         self.attitude = AVFTC.from_scenario(scenario)
         self.reset()
 
+    @property
+    def _moves_arrival(self) -> bool:
+        """Whether a re-plan may arrive after the nominal arrival (min_horizon_s or
+        overrun_horizon_s set)."""
+        return self.settings.min_horizon_s > 0.0 or self.settings.overrun_horizon_s > 0.0
+
     @classmethod
     def from_scenario(cls, scenario: Scenario, **overrides) -> "MPC":
         """The MPC of ``scenario``: ``controllers.mpc`` settings, the nominal mass, the
@@ -199,6 +213,7 @@ class MPC:
         self._plan: tuple[np.ndarray, np.ndarray] | None = None  # (node times, u)
         self._force_eci = np.zeros(3)
         self._next_replan = -math.inf
+        self._planned_arrival = self.tf  # moved by overrun_horizon_s
         self.solve_s: list[float] = []
         self.replan_s: list[float] = []
         self.failures = 0
@@ -218,7 +233,7 @@ class MPC:
         s = self.settings
         # with a minimum horizon the plans may end after the nominal arrival: predict the
         # leader to the episode's t_f (the arrivals are then ephemeris points)
-        end = self.tf_episode if s.min_horizon_s > 0.0 else self.tf
+        end = self.tf_episode if self._moves_arrival else self.tf
         self._eph = leader_ephemeris(x, self._params, snap.t, max(end, snap.t + 1e-6),
                                      step=s.ephemeris_step_s, max_dt=self.dt_max)
         self._G = gravity_jacobian(self._eph.b, **self._grav)
@@ -242,14 +257,22 @@ class MPC:
         return head.join(self._grid.tail(j)) if j < self._grid_times.size - 1 else head
 
     def _arrival(self, t: float) -> tuple[float, np.ndarray]:
-        """(arrival time, target [r; ṙ] there) of a re-plan at t with a minimum horizon
-        (``min_horizon_s``): the nominal arrival (the target at its nearest ephemeris point,
-        the same time when t_f, the lead and the ephemeris step are whole multiples), or
-        t + H when that is later, moved to the first ephemeris point at or after it (at
-        most the episode's t_f)."""
-        eph = self._eph
-        want = min(max(self.tf, t + self.settings.min_horizon_s), float(eph.t[-1]))
-        k = min(int(np.searchsorted(eph.t, want - 1e-6, "left")), eph.t.size - 1)
+        """(arrival time, target [r; ṙ] there) of a re-plan at t when the arrival may move
+        (``min_horizon_s``, ``overrun_horizon_s``): the nominal arrival (the target at its
+        nearest ephemeris point, the same time when t_f, the lead and the ephemeris step
+        are whole multiples), or the later of the overrun's arrival and t + H, moved to
+        the first ephemeris point at or after it (at most the episode's t_f)."""
+        eph, s = self._eph, self.settings
+        end = float(eph.t[-1])
+
+        def point(time):  # the first ephemeris point at or after time
+            return min(int(np.searchsorted(eph.t, time - 1e-6, "left")), eph.t.size - 1)
+
+        if s.overrun_horizon_s > 0.0 and t >= self._planned_arrival - 1e-9 \
+                and self._planned_arrival < end:
+            self._planned_arrival = float(eph.t[point(min(t + s.overrun_horizon_s, end))])
+        want = min(max(self._planned_arrival, t + s.min_horizon_s), end)
+        k = point(want)
         if want <= self.tf:  # the nominal arrival (at its nearest ephemeris point's pose)
             k = int(np.argmin(np.abs(eph.t - self.tf)))
             R, w = eph.R[k], eph.omega[k]
@@ -294,7 +317,7 @@ class MPC:
         s = self.settings
         R0 = snap.R @ snap.Q.T
         z0 = np.concatenate((R0 @ snap.X, snap.R @ snap.xi[3:] - R0 @ snap.xi0[3:]))
-        if s.min_horizon_s > 0.0:
+        if self._moves_arrival:
             arrival, self._target = self._arrival(snap.t)
             if arrival - snap.t <= 1e-9:
                 self._force_eci = np.zeros(3)

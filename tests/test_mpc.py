@@ -180,6 +180,39 @@ def test_min_horizon_keeps_flying_after_the_nominal_arrival():
         MPCSettings(min_horizon_s=-1.0)
 
 
+def test_overrun_horizon_moves_the_arrival_once_it_has_passed():
+    """overrun_horizon_s W: the plans are the plain MPC's until the nominal arrival; the
+    first re-plan at or after it moves the arrival to t + W, where it stays (not receding)
+    until it passes in turn."""
+    s = apply_overrides(PAPER, {"integration.tf": 30.0, **COARSE,
+                                "controllers.mpc.arrival_lead_s": 16.0,
+                                "controllers.mpc.overrun_horizon_s": 6.0})
+    mpc = MPC.from_scenario(s)
+    arrivals = []
+    real = mpc._arrival
+
+    def spy(t):
+        out = real(t)
+        arrivals.append((t, out[0]))
+        return out
+
+    mpc._arrival = spy
+    a = simulate(s, mpc)
+    got = dict(arrivals)
+    assert all(got[t] == 14.0 for t in got if t < 14.0)
+    assert got[14.0] == got[16.0] == got[18.0] == 20.0  # 14 + 6, then fixed
+    assert got[20.0] == 26.0 and got[22.0] == got[24.0] == 26.0
+    assert got[26.0] == got[28.0] == 30.0  # capped at t_f
+    after = int(round(14.0 / s.integration.control_period))
+    assert np.abs(a.u_cmd[after:, 3:]).max() > 0.0
+    plain = simulate(apply_overrides(s, {"controllers.mpc.overrun_horizon_s": 0.0}),
+                     MPC.from_scenario(apply_overrides(
+                         s, {"controllers.mpc.overrun_horizon_s": 0.0})))
+    np.testing.assert_array_equal(plain.u_cmd[after:, 3:], 0.0)
+    with pytest.raises(ConfigError, match="controllers.mpc.overrun_horizon_s"):
+        MPCSettings(overrun_horizon_s=-1.0)
+
+
 def test_settings_override_at_construction():
     mpc = MPC(MPCSettings(), scenario=PAPER, force_fraction=0.5)
     assert mpc.settings.force_fraction == 0.5
