@@ -5,7 +5,7 @@
 # t_f 400-2400 s, factor 0.3-4 (chunks c0..c7, 4 episodes each, two of them the nominal
 # (600, 1)), labelled by the MPC arriving at t_f - 250 s that keeps flying a late state
 # (controllers.mpc.min_horizon_s 40). Dataset folders relative to the working directory:
-#   python -m prox_env.agents.warmstart --config guidance_dagger_slack --out runs/g4c1
+#   python -m prox_env.agents.warmstart --config guidance_dagger_slack --out runs/g4c2  (g4c1: without g4d2)
 prox_env/ProxOpsGuidance-v1:
   n_timesteps: 40000
   policy: MlpPolicy
@@ -102,6 +102,14 @@ prox_env:
     - demos/prox_env/ProxOpsGuidance-v1/g4d1_c5-v0
     - demos/prox_env/ProxOpsGuidance-v1/g4d1_c6-v0
     - demos/prox_env/ProxOpsGuidance-v1/g4d1_c7-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c0-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c1-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c2-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c3-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c4-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c5-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c6-v0
+    - demos/prox_env/ProxOpsGuidance-v1/g4d2_c7-v0
     epochs: 40
     batch_size: 1024
     learning_rate: 0.001
