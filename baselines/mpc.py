@@ -231,7 +231,7 @@ class MPC:
             x[off + S_OMEGA:off + S_OMEGA + 3] = xi[:3]
             x[off + S_V:off + S_V + 3] = R @ xi[3:]
         s = self.settings
-        # with a minimum horizon the plans may end after the nominal arrival: predict the
+        # when the arrival may move, the plans may end after the nominal one: predict the
         # leader to the episode's t_f (the arrivals are then ephemeris points)
         end = self.tf_episode if self._moves_arrival else self.tf
         self._eph = leader_ephemeris(x, self._params, snap.t, max(end, snap.t + 1e-6),
@@ -282,7 +282,7 @@ class MPC:
         return float(eph.t[k]), np.concatenate((R @ p_f, R @ np.cross(w, p_f)))
 
     def _horizon_to(self, t: float, arrival: float) -> Discretisation:
-        """The plan's intervals from t to ``arrival`` (minimum-horizon mode): the re-plan
+        """The plan's intervals from t to a moved ``arrival``: the re-plan
         period, then a grid of ``node_spacing_s`` from there to the arrival."""
         first = min(t + self.replan_period, arrival)
         times = np.concatenate(([t], node_grid(first, arrival, self.settings.node_spacing_s)))
