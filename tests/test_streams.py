@@ -58,3 +58,25 @@ def test_from_generator_refuses_a_buffered_32_bit_output():
     assert rng.bit_generator.state["has_uint32"] == 1
     with pytest.raises(ValueError, match="has_uint32=1"):
         streams.from_generator(rng, np.zeros(streams.STREAM_WORDS, dtype=np.uint64))
+
+
+def test_matches_numpy_holds_here_and_a_mismatch_keeps_the_row_path(monkeypatch):
+    """The once-per-process self-check passes on this install; where it fails (another
+    NumPy's distributions, a numba without the tables) the vector env keeps NumPy's
+    per-row generators instead of drawing other numbers."""
+    from prox_env.envs.vector_env import ProxOpsVectorEnv
+
+    assert streams.matches_numpy()
+    assert ProxOpsVectorEnv(2)._batched
+    monkeypatch.setattr(streams, "_MATCHES", [False])
+    assert not ProxOpsVectorEnv(2)._batched
+
+
+def test_the_self_check_fails_when_numpy_draws_differ(monkeypatch):
+    """The check compares with NumPy's numbers: another stream (here each seed's
+    neighbour's) makes it fail."""
+    real = np.random.PCG64
+    monkeypatch.setattr(np.random, "PCG64", lambda seed=None: real(seed + 1))
+    assert not streams._check_against_numpy()
+    monkeypatch.setattr(np.random, "PCG64", real)
+    assert streams._check_against_numpy()

@@ -27,8 +27,15 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba.np.random._constants import (fi_double, ki_double, wi_double,  # NumPy's tables
-                                        ziggurat_nor_inv_r, ziggurat_nor_r)
+
+try:  # NumPy's ziggurat tables as numba ships them (a private module of numba)
+    from numba.np.random._constants import (fi_double, ki_double, wi_double,
+                                            ziggurat_nor_inv_r, ziggurat_nor_r)
+    _TABLES = True
+except ImportError:  # a numba without them: the callers keep NumPy's own generators
+    fi_double = ki_double = wi_double = np.zeros(256)
+    ziggurat_nor_inv_r = ziggurat_nor_r = 0.0
+    _TABLES = False
 
 #: Words of one stream's state: [state_hi, state_lo, inc_hi, inc_lo] (uint64).
 STREAM_WORDS = 4
@@ -182,6 +189,51 @@ def seed_streams(seeds, streams):
     """Row i of ``streams`` (n, 4) set to ``PCG64(SeedSequence(seeds[i]))`` (uint64 seeds)."""
     for i in range(seeds.shape[0]):
         _seed_stream(seeds[i], streams[i])
+
+
+#: Seeds of :func:`matches_numpy`'s self-check: one and two entropy words.
+_CHECK_SEEDS = (0, 1, 123_456_789, 2 ** 40 + 7, 2 ** 64 - 1)
+#: Draws of each kind per seed in that check.
+_CHECK_DRAWS = 64
+_MATCHES: list[bool] = []
+
+
+def matches_numpy() -> bool:
+    """Whether this process's compiled streams give NumPy's numbers (checked once, cached):
+    the tables are importable and, for :data:`_CHECK_SEEDS`, the seeding and
+    :data:`_CHECK_DRAWS` uniform and standard-normal draws equal those of
+    ``np.random.Generator(np.random.PCG64(seed))`` bit for bit. NumPy does not promise its
+    distributions' streams across versions; where they differ, the callers keep the
+    per-row path with NumPy's own generators, so the numbers stay NumPy's."""
+    if not _MATCHES:
+        _MATCHES.append(_TABLES and _check_against_numpy())
+    return _MATCHES[0]
+
+
+def _check_against_numpy() -> bool:
+    """The comparison of :func:`matches_numpy`."""
+    seeds = np.array(_CHECK_SEEDS, dtype=np.uint64)
+    rows = np.zeros((seeds.size, STREAM_WORDS), dtype=np.uint64)
+    seed_streams(seeds, rows)
+    for seed, row in zip(_CHECK_SEEDS, rows):
+        rng = np.random.Generator(np.random.PCG64(seed))
+        want_u = rng.uniform(-1.0, 2.0, _CHECK_DRAWS)
+        want_n = rng.standard_normal(_CHECK_DRAWS)
+        got = _draw_check(row, _CHECK_DRAWS)
+        if not (np.array_equal(got[0], want_u) and np.array_equal(got[1], want_n)):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _draw_check(s, n):
+    """``n`` uniform(-1, 2) draws, then ``n`` standard normals, from the stream ``s``."""
+    out = np.empty((2, n))
+    for i in range(n):
+        out[0, i] = uniform(s, -1.0, 2.0)
+    for i in range(n):
+        out[1, i] = standard_normal(s)
+    return out
 
 
 def to_generator(stream: np.ndarray) -> np.random.Generator:

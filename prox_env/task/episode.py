@@ -63,6 +63,7 @@ from ..physics.layout import PARAM_LAYOUT, STATE_LAYOUT
 from ..physics.lie import exp_so3
 from ..scenario.derived import (initial_state, leader_initial_rate, leader_initial_state,
                                 pack_params, relative_attitude)
+from ..scenario import streams
 from ..scenario.streams import standard_normal, uniform
 from ..scenario.validation import (ConfigError, Section, integer, interval, real, vector,
                                    inertia_violation)
@@ -332,9 +333,10 @@ def batch_draw_supported(scenario: Scenario, ranges: RandomizationRanges | None,
                          fixed: Mapping[str, Any] | None) -> bool:
     """Whether :func:`sample_episodes` / :func:`episode_arrays_batch` reproduce the row path
     for these settings: randomised, nothing pinned, Table 2 velocities in leader axes and
-    an inertia box proven physical (:func:`inertia_box_always_physical`)."""
+    an inertia box proven physical (:func:`inertia_box_always_physical`), and the compiled
+    streams giving NumPy's numbers in this process (:func:`~prox_env.scenario.streams.matches_numpy`)."""
     return (ranges is not None and not fixed and scenario.initial_relative.frame == "leader"
-            and not _inertia_draw_checked(ranges, scenario))
+            and not _inertia_draw_checked(ranges, scenario) and streams.matches_numpy())
 
 
 @njit(cache=True)
