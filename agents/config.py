@@ -176,6 +176,13 @@ def _dataset_list(path, value):
     return value
 
 
+def _demo_handover(path, value):
+    from .rlpd import DEMO_HANDOVERS
+    if value not in DEMO_HANDOVERS:
+        raise ConfigError(f"{path} must be one of {', '.join(DEMO_HANDOVERS)}, got {value!r}")
+    return value
+
+
 def _none_only(path, value):
     if value is not None:
         raise ConfigError(f"{path} cannot be set from a config file (only null)")
@@ -205,7 +212,7 @@ HYPERPARAMETERS = {
     # rlpd (agents/rlpd.py): the demonstration buffer and its schedule
     "demo_datasets": _dataset_list, "demo_ratio": _unit, "critic_subset": _optional(_int(1, 16)),
     "offline_steps": _int(0, 10**8), "actor_delay_steps": _int(0, 10**8),
-    "bc_weight": _nonneg(1e6), "random_warmup": boolean,
+    "bc_weight": _nonneg(1e6), "random_warmup": boolean, "demo_handover": _demo_handover,
 }
 #: VecNormalize's arguments a config's ``normalize`` may set.
 NORMALIZE_KEYS = {"norm_obs": boolean, "norm_reward": boolean, "clip_obs": _pos(1e6),
@@ -301,8 +308,9 @@ class AgentConfig:
     #: a resumed run continues with it; None: as the resumed run did (off at the start).
     save_replay_buffer: bool | None = None
     #: Variants of the training env: a list of ``env_kwargs`` overlays (deep-merged), one
-    #: native vector env of ``n_envs / len(env_variants)`` rows each, stepped as one VecEnv
-    #: (e.g. several flight times t_f and leader rates); empty: one env of ``env_kwargs``.
+    #: vector env (native, or ``vec_env``'s SB3 one) of ``n_envs / len(env_variants)`` rows
+    #: each, stepped as one VecEnv (e.g. several flight times t_f and leader rates); empty:
+    #: one env of ``env_kwargs``.
     env_variants: list = field(default_factory=list)
     #: Warm start from demonstrations before the first step (agents/warmstart.py):
     #: ``{datasets: [Minari dataset folders], epochs, batch_size, learning_rate,

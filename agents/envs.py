@@ -39,6 +39,8 @@ def _prox_env_of(env):
             env = env.venv
         elif hasattr(env, "envs"):  # DummyVecEnv / SyncVectorEnv
             env = env.envs[0]
+        elif hasattr(env, "venvs"):  # ConcatVecEnv (env_variants): the first variant's
+            env = env.venvs[0]
         elif hasattr(env, "unwrapped") and env.unwrapped is not env:
             env = env.unwrapped
         else:
@@ -124,12 +126,17 @@ def make_training_env(cfg: AgentConfig):
                                     **cfg.env_kwargs)
         venv = VecMonitor(venv)
     else:
-        if cfg.env_variants:
-            raise ValueError("env_variants need vec_env: native")
         vec_cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
-        venv = make_vec_env(importable_id(cfg.env_id), n_envs=cfg.n_envs, seed=cfg.seed,
-                            vec_env_cls=vec_cls, env_kwargs=cfg.env_kwargs,
-                            **_option_wrapper(cfg, cfg.hyperparams.get("gamma", 0.99)))
+        option = _option_wrapper(cfg, cfg.hyperparams.get("gamma", 0.99))
+        if cfg.env_variants:  # one make_vec_env per variant, stepped as one
+            rows = cfg.n_envs // len(cfg.env_variants)
+            venv = ConcatVecEnv([make_vec_env(
+                importable_id(cfg.env_id), n_envs=rows, seed=cfg.seed + j * VARIANT_SEED_STRIDE,
+                vec_env_cls=vec_cls, env_kwargs=variant_kwargs(cfg.env_kwargs, v), **option)
+                for j, v in enumerate(cfg.env_variants)])
+        else:
+            venv = make_vec_env(importable_id(cfg.env_id), n_envs=cfg.n_envs, seed=cfg.seed,
+                                vec_env_cls=vec_cls, env_kwargs=cfg.env_kwargs, **option)
     return _normalize(venv, cfg, training=True)
 
 
@@ -213,8 +220,10 @@ def ConcatVecEnv(venvs):  # noqa: N802 (a class factory: SB3 is imported lazily)
                                              **kwargs)[0] for j, i in self._pick(indices)]
 
         def env_is_wrapped(self, wrapper_class, indices=None):
-            """False for every row (as the native vector env)."""
-            return [False] * len(self._pick(indices))
+            """Whether each requested row's env is wrapped in ``wrapper_class`` (its
+            variant's answer: False for a native vector env)."""
+            return [self.venvs[j].env_is_wrapped(wrapper_class, [i - self._bounds[j]])[0]
+                    for j, i in self._pick(indices)]
 
         def get_images(self):
             """Not supported: the vector env does not render."""

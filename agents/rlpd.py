@@ -37,6 +37,7 @@ The saved model is an SB3 SAC zip whose policy class is :class:`RLPDPolicy`
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import gymnasium as gym
@@ -167,7 +168,14 @@ class RLPD(SAC):
       the entropy coefficient are first updated;
     * ``bc_weight`` >= 0: weight of the behaviour-cloning term on the demonstration half;
     * ``random_warmup``: SB3's uniformly random actions before ``learning_starts``
-      (false: the actor acts from the first step).
+      (false: the actor acts from the first step);
+    * ``demo_handover`` (:data:`DEMO_HANDOVERS`, capture-option envs only): "recorded"
+      replays each demonstration on the env it was recorded on, its hand-over rule
+      included; "training" replays it with the training env's hand-over rule (its
+      ``guidance`` options: e.g. v1 recordings as ``ProxOpsGuidance-v2``'s brake hand-over
+      gives them), so that the demonstration half holds transitions of the MDP trained
+      on. The dynamics before a hand-over are the same, and the replay's observation check
+      (:func:`option_demo_transitions`) refuses a recording they do not reproduce.
     """
 
     policy_aliases = {**SAC.policy_aliases, "MlpPolicy": RLPDPolicy}
@@ -175,7 +183,7 @@ class RLPD(SAC):
     def __init__(self, policy, env, *, demo_datasets: list | None = None,
                  demo_ratio: float = 0.5, critic_subset: int | None = None,
                  offline_steps: int = 0, actor_delay_steps: int = 0, bc_weight: float = 0.0,
-                 random_warmup: bool = False, **kwargs):
+                 random_warmup: bool = False, demo_handover: str = "recorded", **kwargs):
         if demo_datasets is not None and (not isinstance(demo_datasets, (list, tuple)) or not all(
                 isinstance(d, str) and d for d in demo_datasets)):
             raise ValueError(f"demo_datasets must be a list of dataset folders, got "
@@ -193,6 +201,10 @@ class RLPD(SAC):
             raise ValueError(f"bc_weight must be a number in [0, 1e6], got {bc_weight!r}")
         if random_warmup not in (True, False):
             raise ValueError(f"random_warmup must be true or false, got {random_warmup!r}")
+        if demo_handover not in DEMO_HANDOVERS:
+            raise ValueError(f"demo_handover must be one of {', '.join(DEMO_HANDOVERS)}, got "
+                             f"{demo_handover!r}")
+        self.demo_handover = demo_handover
         self.demo_datasets = list(demo_datasets or [])
         self.demo_ratio = demo_ratio
         self.critic_subset = critic_subset
@@ -235,7 +247,8 @@ class RLPD(SAC):
         if option is not None:  # the approach's transitions, the capture as one option step
             demo = option_demo_transitions(self.demo_datasets, training_env_setup(self.env),
                                            option[0], option[1],
-                                           observation_shape=self.observation_space.shape)
+                                           observation_shape=self.observation_space.shape,
+                                           handover=self.demo_handover)
         else:
             demo = demo_transitions(self.demo_datasets, training_env_setup(self.env),
                                     observation_shape=self.observation_space.shape)
@@ -430,22 +443,31 @@ def capture_option_of(venv):
         return None
 
 
+#: Which hand-over rule a capture-option replay of the demonstrations uses (RLPD's
+#: ``demo_handover``): the recording env's or the training env's.
+DEMO_HANDOVERS = ("recorded", "training")
+
+
 def option_demo_transitions(datasets, setup, capture_spec: str, discount: float, *,
-                            observation_shape=None) -> Transitions:
+                            observation_shape=None, handover: str = "recorded") -> Transitions:
     """The approach transitions of the Minari ``datasets`` as a :class:`CaptureOption`
     env of the training reward gives them: each episode's actions are replayed from its
     seed on the env it was recorded on (with ``setup``'s reward weights, which must have
     the training env's interface) until the step that reaches capture; that step is the
     option step (the capture agent of ``capture_spec`` flies the rest, its return
     discounted by ``discount``), and the recorded actions after it are not used; the
-    expert labels of a DAgger dataset are kept (``expert_actions``). A replay
-    whose observations differ from the recorded ones raises ValueError."""
+    expert labels of a DAgger dataset are kept (``expert_actions``). ``handover``
+    "training": the replay env takes ``setup``'s guidance options (its hand-over rule)
+    instead of the recorded ones. A replay whose observations differ from the recorded
+    ones raises ValueError."""
     from .demos import (EXPERT_ACTION_KEY, REPLAY_OBS_TOLERANCE, DemoError, episode_seed,
                         load_demos, recorded_env, replay_env)
     obs, nxt, act, rew, done, expert, episodes = [], [], [], [], [], [], 0
     for path in datasets:
         ds = load_demos(Path(path))
         env_id, kwargs, first_seed = recorded_env(ds, path)
+        if handover == "training":
+            kwargs = {**kwargs, "guidance": dataclasses.asdict(setup.options.guidance)}
         env = replay_env(env_id, kwargs, setup, path,
                          wrap=lambda e: wrap_capture_option(e, capture_spec, discount))
         try:

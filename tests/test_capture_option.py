@@ -149,3 +149,73 @@ def test_the_training_env_of_a_capture_option_config_is_found_under_its_vec_stac
     assert capture_option_of(make_eval_env(cfg))[1] == 1.0
     plain = AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, n_envs=1, vec_env="dummy")
     assert capture_option_of(make_training_env(plain)) is None
+
+
+def test_env_variants_on_the_dummy_vector_env_keep_the_capture_option():
+    """env_variants with vec_env dummy (what a capture_option config needs): one
+    make_vec_env per variant, stepped as one; each row has its variant's t_f, each row
+    is wrapped in the capture option, the demonstrations' setup is the first variant's."""
+    from prox_env.agents.config import AgentConfig
+    from prox_env.agents.demos import training_env_setup
+    from prox_env.agents.envs import make_training_env
+    from prox_env.agents.rlpd import CaptureOption, capture_option_of
+    cfg = AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV, env_kwargs=KWARGS, n_envs=4,
+                      vec_env="dummy", capture_option="residual",
+                      env_variants=[{}, {"tf": 450.0}],
+                      normalize={"norm_obs": True, "norm_reward": False},
+                      hyperparams={"gamma": GAMMA})
+    venv = make_training_env(cfg)
+    assert capture_option_of(venv) == (str(SHIPPED_MODELS / "residual"), GAMMA)
+    rows = [e for v in venv.venv.venvs for e in v.envs]
+    assert [e.unwrapped.setup.scenario.integration.tf for e in rows] == [600.0, 600.0, 450.0, 450.0]
+    assert venv.env_is_wrapped(CaptureOption) == [True] * 4
+    assert training_env_setup(venv).scenario.integration.tf == 600.0
+    obs = venv.reset()
+    assert obs.shape == (4, 31)
+
+
+def test_demo_handover_is_checked():
+    from prox_env.agents.config import load_agent_config
+    from prox_env.agents.rlpd import RLPD
+    from prox_env.scenario.validation import ConfigError
+    with pytest.raises(ValueError, match="demo_handover must be one of recorded, training"):
+        RLPD("MlpPolicy", gym.make("prox_env/ProxOps-v1", control_period=2.0),
+             demo_handover="v2", device="cpu")
+    cfg = load_agent_config("rlpd_approach_v2")
+    assert cfg.hyperparams["demo_handover"] == "training"
+    assert cfg.eval_episodes == 30 and len(cfg.env_variants) == cfg.n_envs
+    from prox_env.agents.config import AgentConfig
+    with pytest.raises(ConfigError, match="demo_handover must be one of recorded, training"):
+        AgentConfig(algo="rlpd", env_id=ENV, eval_env_id=ENV,
+                    hyperparams={"demo_handover": "later"})
+
+
+@needs_guidance
+@pytest.mark.slow
+def test_demo_handover_training_replays_a_v1_recording_with_v2s_hand_over(tmp_path):
+    """A v1 recording (the shipped guidance pair on ProxOpsGuidance-v1) replayed with the
+    v2 training env's hand-over: its transitions are those of the recorded actions flown
+    through CaptureOption on v2 itself (earlier hand-over by the brake rule: fewer
+    approach steps than the v1 replay), rewards and the option step included."""
+    from prox_env.agents.demos import record_demos
+    from prox_env.agents.rlpd import option_demo_transitions, wrap_capture_option
+    v1 = "prox_env/ProxOpsGuidance-v1"
+    demo = record_demos("guidance", 1, tmp_path, env_id=v1, env_kwargs=KWARGS, seed=SEED,
+                        name="g1", progress=False)
+    setup = gym.make(ENV, **KWARGS).unwrapped.setup
+    recorded = option_demo_transitions([str(demo.path)], setup, "residual", GAMMA,
+                                       observation_shape=(31,))
+    tr = option_demo_transitions([str(demo.path)], setup, "residual", GAMMA,
+                                 observation_shape=(31,), handover="training")
+    env = wrap_capture_option(gym.make(ENV, **KWARGS), "residual", GAMMA)
+    obs, _ = env.reset(seed=SEED)
+    rewards = []
+    for a in recorded.actions:
+        obs, r, term, trunc, _ = env.step(a)
+        rewards.append(r)
+        if term or trunc:
+            break
+    assert len(tr) == len(rewards) < len(recorded)  # v2's brake rule hands over earlier
+    np.testing.assert_allclose(tr.observations, recorded.observations[:len(tr)], atol=1e-6)
+    np.testing.assert_allclose(tr.rewards, rewards, rtol=1e-6)
+    np.testing.assert_array_equal(tr.dones, np.r_[np.zeros(len(tr) - 1), 1.0])
