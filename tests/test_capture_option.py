@@ -193,18 +193,30 @@ def test_demo_handover_is_checked():
 @needs_guidance
 @pytest.mark.slow
 def test_demo_handover_training_replays_a_v1_recording_with_v2s_hand_over(tmp_path):
-    """A v1 recording (the shipped guidance pair on ProxOpsGuidance-v1) replayed with the
-    v2 training env's hand-over: its transitions are those of the recorded actions flown
+    """A v1 recording (the shipped guidance pair on ProxOpsGuidance-v1) for a v2 training
+    env: refused as recorded (its hand-over rule is part of the interface); replayed with
+    the training env's hand-over, its transitions are those of the recorded actions flown
     through CaptureOption on v2 itself (earlier hand-over by the brake rule: fewer
     approach steps than the v1 replay), rewards and the option step included."""
+    import json
+    import shutil
+
     from prox_env.agents.demos import record_demos
     from prox_env.agents.rlpd import option_demo_transitions, wrap_capture_option
     v1 = "prox_env/ProxOpsGuidance-v1"
-    demo = record_demos("guidance", 1, tmp_path, env_id=v1, env_kwargs=KWARGS, seed=SEED,
+    agent = tmp_path / "g1agent"  # the shipped pair with a v1 interface (it records on v1)
+    shutil.copytree(SHIPPED_MODELS / "guidance", agent)
+    spec = json.loads((agent / "env_spec.json").read_text())
+    spec.update(env_id=v1, interface={})
+    (agent / "env_spec.json").write_text(json.dumps(spec))
+    demo = record_demos(f"rlpd:{agent}", 1, tmp_path, env_id=v1, env_kwargs=KWARGS, seed=SEED,
                         name="g1", progress=False)
+    from prox_env.agents.demos import DemoError
     setup = gym.make(ENV, **KWARGS).unwrapped.setup
-    recorded = option_demo_transitions([str(demo.path)], setup, "residual", GAMMA,
-                                       observation_shape=(31,))
+    with pytest.raises(DemoError, match="recorded on an env with another interface: guidance"):
+        option_demo_transitions([str(demo.path)], setup, "residual", GAMMA)  # "recorded"
+    recorded = option_demo_transitions([str(demo.path)], gym.make(v1, **KWARGS).unwrapped.setup,
+                                       "residual", GAMMA, observation_shape=(31,))
     tr = option_demo_transitions([str(demo.path)], setup, "residual", GAMMA,
                                  observation_shape=(31,), handover="training")
     env = wrap_capture_option(gym.make(ENV, **KWARGS), "residual", GAMMA)
