@@ -6,8 +6,13 @@ wall-time axis, the time stamps of their TensorBoard ``eval/mean_reward`` scalar
     python tools/plot_rlpd_curve.py --run RLPD=runs/rlpd_approach --run SAC=runs/sac_guidance \
         --out agents/models/rlpd/learning_curve.png
 
+    python tools/plot_rlpd_curve.py --run RLPD=runs/rlpd_v2 --run SAC=runs/sac_guidance_v2 \
+        --level "the clone (bcg12)=-1081.4,1.0" --title "..." --out learning_curve.png
+
 Prints each run's evaluations (steps, wall minutes, mean return, successes) as it plots
-them. A run without evaluations is reported and left out.
+them. A run without evaluations is reported and left out. ``--level LABEL=RETURN[,SUCCESS]``
+draws a horizontal reference (e.g. the starting clone's selection return and success
+fraction) on the return and success panels.
 """
 
 from __future__ import annotations
@@ -65,7 +70,23 @@ def main(argv=None) -> int:
     parser.add_argument("--out", required=True, type=Path)
     parser.add_argument("--title", default="ProxOpsGuidance-v1, capture as one option step; "
                                            "selection seeds 1,000,000-1,000,009")
+    parser.add_argument("--level", action="append", default=[],
+                        metavar="LABEL=RETURN[,SUCCESS]",
+                        help="a horizontal reference line (return, success fraction in [0, 1])")
     args = parser.parse_args(argv)
+    levels = []
+    for item in args.level:
+        label, sep, values = item.partition("=")
+        try:
+            nums = [float(v) for v in values.split(",")]
+        except ValueError:
+            nums = []
+        if not sep or not label or not 1 <= len(nums) <= 2 or not all(np.isfinite(nums)) \
+                or (len(nums) == 2 and not 0.0 <= nums[1] <= 1.0):
+            print(f"--level must be LABEL=RETURN[,SUCCESS] (success in [0, 1]), got {item!r}",
+                  file=sys.stderr)
+            return 2
+        levels.append((label, nums))
     runs = []
     for item in args.run:
         label, sep, folder = item.partition("=")
@@ -91,6 +112,11 @@ def main(argv=None) -> int:
         axes[0].plot(ev["steps"], ev["return"], marker=".", label=label)
         axes[1].plot(ev["steps"], 100 * ev["success"], marker=".", label=label)
         axes[2].plot(ev["wall_min"], ev["return"], marker=".", label=label)
+    for label, nums in levels:
+        axes[0].axhline(nums[0], color="grey", linestyle="--", linewidth=1, label=label)
+        if len(nums) == 2:
+            axes[1].axhline(100 * nums[1], color="grey", linestyle="--", linewidth=1,
+                            label=label)
     axes[0].set_ylabel("selection return (training reward)")
     axes[1].set_ylabel("selection success (%)")
     axes[2].set_ylabel("selection return (training reward)")
