@@ -20,8 +20,10 @@ stepped with (n), the rewards, terminations and truncations, and the infos of
 :data:`INFO_KEYS` (n + 1 rows, one column each) and :data:`INFO_VECTORS` (n + 1 rows of 6;
 zero at the reset). The dataset's
 metadata (``ds.storage.metadata``) names the policy (``algorithm_name`` and
-``prox_env_policy``), the env id and its extra arguments (``prox_env_env_id``,
-``prox_env_env_kwargs``, JSON), the seeds (``prox_env_seeds``)
+``prox_env_policy``), the env flown, its id and its arguments (``prox_env_env_id``,
+``prox_env_env_kwargs``, JSON: for a trained agent its own env id and interface over the
+task's arguments, :func:`~.envs.task_env_args`; the dataset's namespace is the task's
+``--env``), the seeds (``prox_env_seeds``)
 and the action mapping (``prox_env_action_mapping``).
 
 **Controllers through another env's action space.** A controller computes a wrench; how it
@@ -220,6 +222,11 @@ def record_demos(policy: str, episodes: int, out, *, env_id: str = DEFAULT_DEMO_
             raise DemoError(f"--expert must be a registered controller, got {expert!r}")
     env_kwargs = dict(env_kwargs or {})
     env = spec.make_env(env_id, env_kwargs)
+    # the env flown: an agent flies the task on its own env id and interface (the
+    # metadata names that env, so that a replay rebuilds it; the dataset's namespace
+    # stays the task's, ``env_id``)
+    from .envs import task_env_args
+    flown_id, flown_kwargs = task_env_args(env_id, env_kwargs, spec.env_id, spec.interface)
     ds_id = dataset_id(env_id, name)
     out = Path(out)
     target = out / ds_id
@@ -262,15 +269,16 @@ def record_demos(policy: str, episodes: int, out, *, env_id: str = DEFAULT_DEMO_
         with warnings.catch_warnings():  # minari's advice on author, permalink, eval env
             warnings.simplefilter("ignore", UserWarning)
             ds = minari.create_dataset_from_buffers(
-                dataset_id=ds_id, buffer=buffers, env=gym.spec(env_id), eval_env=gym.spec(env_id),
+                dataset_id=ds_id, buffer=buffers, env=gym.spec(flown_id),
+                eval_env=gym.spec(flown_id),
                 algorithm_name=policy, author="prox-env demos",
                 description=f"{episodes} episodes of {policy} on {env_id}, seeds {seed}-"
                             f"{seed + episodes - 1} (prox-env demos); actions: {mapping}",
                 observation_space=env.observation_space, action_space=env.action_space,
                 data_format=DATA_FORMAT)
         ds.storage.update_metadata({
-            "prox_env_policy": policy, "prox_env_env_id": env_id,
-            "prox_env_env_kwargs": json.dumps(env_kwargs, sort_keys=True),
+            "prox_env_policy": policy, "prox_env_env_id": flown_id,
+            "prox_env_env_kwargs": json.dumps(flown_kwargs, sort_keys=True),
             "prox_env_seeds": [seed, seed + episodes - 1], "prox_env_action_mapping": mapping,
             "prox_env_successes": successes, "prox_env_expert": expert or "",
             "prox_env_expert_resets": expert_resets})

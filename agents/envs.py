@@ -79,10 +79,22 @@ def make_task_env(task_env_id: str, task_kwargs: dict | None = None,
     """The env a policy is evaluated on: the task of ``task_env_id`` (its registered
     scenario and randomisation, plus ``task_kwargs``) with the policy's own env
     (``policy_env_id``) and ``interface``; without a policy env, ``task_env_id`` itself."""
+    env_id, kwargs = task_env_args(task_env_id, task_kwargs, policy_env_id, interface)
+    return gym.make(env_id, **kwargs)
+
+
+def task_env_args(task_env_id: str, task_kwargs: dict | None = None,
+                  policy_env_id: str | None = None,
+                  interface: dict | None = None) -> tuple[str, dict]:
+    """(env id, keyword arguments) of the env :func:`make_task_env` builds: without a
+    policy env, ``task_env_id`` and ``task_kwargs``; with one, the policy's env id and the
+    task's registered arguments (its interface ones left out), the policy's ``interface``
+    and ``task_kwargs`` over them: what a recording of that flight must name to be
+    replayed on the same env."""
     if policy_env_id is None:
-        return gym.make(task_env_id, **(task_kwargs or {}))
+        return task_env_id, dict(task_kwargs or {})
     task = {k: v for k, v in gym.spec(task_env_id).kwargs.items() if k not in INTERFACE_KEYS}
-    return gym.make(policy_env_id, **{**task, **(interface or {}), **(task_kwargs or {})})
+    return policy_env_id, {**task, **(interface or {}), **(task_kwargs or {})}
 
 
 #: The task ids of the evaluation commands (for messages).

@@ -97,6 +97,27 @@ def test_guidance_demos_fly_avftc_until_capture(tmp_path):
     assert r.successes == 1  # AVFTC's own flight succeeds on this seed
 
 
+def test_an_agents_recording_names_the_env_it_flew(tmp_path):
+    """The shipped guidance agent flies a ProxOpsGuidance-v1 task on its own v2 hand-over:
+    the dataset names v2's id and brake fraction (it replays on v2's interface and is
+    refused for a v1 training env), not the task's v1 with no options."""
+    from prox_env import GUIDANCE_V2_BRAKE_FRACTION
+    from prox_env.agents.demos import recorded_env, replay_env
+    r = record_demos("guidance", 1, tmp_path, env_id="prox_env/ProxOpsGuidance-v1", seed=SEED,
+                     env_kwargs={"tf": 300.0}, progress=False)
+    assert r.dataset_id.startswith("prox_env/ProxOpsGuidance-v1/")  # the task's namespace
+    ds = load_demos(r.path)
+    env_id, kwargs, first = recorded_env(ds, r.path)
+    assert env_id == "prox_env/ProxOpsGuidance-v2" and first == SEED
+    assert kwargs["guidance"]["capture_brake_fraction"] == GUIDANCE_V2_BRAKE_FRACTION
+    assert kwargs["tf"] == 300.0
+    v2 = gym.make("prox_env/ProxOpsGuidance-v2").unwrapped.setup
+    replay_env(env_id, kwargs, v2, r.path).close()
+    with pytest.raises(DemoError, match="another interface"):
+        replay_env(env_id, kwargs, gym.make("prox_env/ProxOpsGuidance-v1").unwrapped.setup,
+                   r.path)
+
+
 @pytest.mark.slow  # trains (behaviour cloning and a value fit, 30 epochs)
 def test_warm_start_clones_the_demonstrations(avftc_demos):
     """Behaviour cloning brings the PPO actor's mean action to the demonstrated one."""
