@@ -39,6 +39,8 @@ def _prox_env_of(env):
             env = env.venv
         elif hasattr(env, "envs"):  # DummyVecEnv / SyncVectorEnv
             env = env.envs[0]
+        elif hasattr(env, "venvs"):  # ConcatVecEnv (env_variants): the first variant's
+            env = env.venvs[0]
         elif hasattr(env, "unwrapped") and env.unwrapped is not env:
             env = env.unwrapped
         else:
@@ -77,10 +79,22 @@ def make_task_env(task_env_id: str, task_kwargs: dict | None = None,
     """The env a policy is evaluated on: the task of ``task_env_id`` (its registered
     scenario and randomisation, plus ``task_kwargs``) with the policy's own env
     (``policy_env_id``) and ``interface``; without a policy env, ``task_env_id`` itself."""
+    env_id, kwargs = task_env_args(task_env_id, task_kwargs, policy_env_id, interface)
+    return gym.make(env_id, **kwargs)
+
+
+def task_env_args(task_env_id: str, task_kwargs: dict | None = None,
+                  policy_env_id: str | None = None,
+                  interface: dict | None = None) -> tuple[str, dict]:
+    """(env id, keyword arguments) of the env :func:`make_task_env` builds: without a
+    policy env, ``task_env_id`` and ``task_kwargs``; with one, the policy's env id and the
+    task's registered arguments (its interface ones left out), the policy's ``interface``
+    and ``task_kwargs`` over them: what a recording of that flight must name to be
+    replayed on the same env."""
     if policy_env_id is None:
-        return gym.make(task_env_id, **(task_kwargs or {}))
+        return task_env_id, dict(task_kwargs or {})
     task = {k: v for k, v in gym.spec(task_env_id).kwargs.items() if k not in INTERFACE_KEYS}
-    return gym.make(policy_env_id, **{**task, **(interface or {}), **(task_kwargs or {})})
+    return policy_env_id, {**task, **(interface or {}), **(task_kwargs or {})}
 
 
 #: The task ids of the evaluation commands (for messages).
@@ -124,12 +138,17 @@ def make_training_env(cfg: AgentConfig):
                                     **cfg.env_kwargs)
         venv = VecMonitor(venv)
     else:
-        if cfg.env_variants:
-            raise ValueError("env_variants need vec_env: native")
         vec_cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
-        venv = make_vec_env(importable_id(cfg.env_id), n_envs=cfg.n_envs, seed=cfg.seed,
-                            vec_env_cls=vec_cls, env_kwargs=cfg.env_kwargs,
-                            **_option_wrapper(cfg, cfg.hyperparams.get("gamma", 0.99)))
+        option = _option_wrapper(cfg, cfg.hyperparams.get("gamma", 0.99))
+        if cfg.env_variants:  # one make_vec_env per variant, stepped as one
+            rows = cfg.n_envs // len(cfg.env_variants)
+            venv = ConcatVecEnv([make_vec_env(
+                importable_id(cfg.env_id), n_envs=rows, seed=cfg.seed + j * VARIANT_SEED_STRIDE,
+                vec_env_cls=vec_cls, env_kwargs=variant_kwargs(cfg.env_kwargs, v), **option)
+                for j, v in enumerate(cfg.env_variants)])
+        else:
+            venv = make_vec_env(importable_id(cfg.env_id), n_envs=cfg.n_envs, seed=cfg.seed,
+                                vec_env_cls=vec_cls, env_kwargs=cfg.env_kwargs, **option)
     return _normalize(venv, cfg, training=True)
 
 
@@ -213,8 +232,10 @@ def ConcatVecEnv(venvs):  # noqa: N802 (a class factory: SB3 is imported lazily)
                                              **kwargs)[0] for j, i in self._pick(indices)]
 
         def env_is_wrapped(self, wrapper_class, indices=None):
-            """False for every row (as the native vector env)."""
-            return [False] * len(self._pick(indices))
+            """Whether each requested row's env is wrapped in ``wrapper_class`` (its
+            variant's answer: False for a native vector env)."""
+            return [self.venvs[j].env_is_wrapped(wrapper_class, [i - self._bounds[j]])[0]
+                    for j, i in self._pick(indices)]
 
         def get_images(self):
             """Not supported: the vector env does not render."""
