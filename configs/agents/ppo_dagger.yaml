@@ -1,13 +1,13 @@
 # Route (b) of issue 17 item 3: a DAgger clone of the MPC on ProxOps-v1 (no controller
 # inside the policy), the model and reward of ppo_smooth.yaml. The warm start lists the
-# MPC's 80 episodes on v1 (mpc_v1_c0..7) and the DAgger rounds 1-6 (caps2_d<r>: the clone
+# MPC's 80 episodes on v1 (mpc_v1_c0..7) and the DAgger rounds 1-8 (caps2_d<r>: the clone
 # dg<r-1> flies, the MPC labels every state through v1's inverted action filter; caps2_m<r>
 # from round 4: the same with --expert-fraction 0.5, the MPC's label flown at half the
 # steps); earlier clones used the prefix of the list (agents/models/README.md, "Trained,
 # not shipped: smooth pure RL", has the commands and the measured rounds). Dataset folders
 # are relative to the working directory (a demos/ folder there):
-#   python -m prox_env.agents.warmstart --config ppo_dagger --out runs/dg6
-# Not shipped: 0 of 10 on the analysis episodes (median 8.6 m at t_f).
+#   python -m prox_env.agents.warmstart --config ppo_dagger --out runs/dg8
+# Not shipped: 1 of 10 on the analysis episodes (median 7.5 m at t_f), 0 of 10 on selection.
 prox_env/ProxOps-v1:
   n_timesteps: 2000000
   policy: MlpPolicy
@@ -69,6 +69,14 @@ prox_env:
       - demos/prox_env/ProxOps-v1/caps2_d6_c1-v0
       - demos/prox_env/ProxOps-v1/caps2_m6_c0-v0
       - demos/prox_env/ProxOps-v1/caps2_m6_c1-v0
+      - demos/prox_env/ProxOps-v1/caps2_d7_c0-v0
+      - demos/prox_env/ProxOps-v1/caps2_d7_c1-v0
+      - demos/prox_env/ProxOps-v1/caps2_m7_c0-v0
+      - demos/prox_env/ProxOps-v1/caps2_m7_c1-v0
+      - demos/prox_env/ProxOps-v1/caps2_d8_c0-v0
+      - demos/prox_env/ProxOps-v1/caps2_d8_c1-v0
+      - demos/prox_env/ProxOps-v1/caps2_m8_c0-v0
+      - demos/prox_env/ProxOps-v1/caps2_m8_c1-v0
     epochs: 50
     batch_size: 1024
     learning_rate: 1.0e-3
