@@ -527,8 +527,10 @@ def _stale_plot(tmp, result, fx):
 def _terminated_train(tmp, result, fx):
     run = tmp / "T"
     missing = [n for n in ("model.zip", "training.json") if not (run / n).is_file()]
-    if missing:
-        return ("data loss", f"SIGTERM left no {', '.join(missing)}")
+    if missing:  # with the run's exit status and last words, to tell why
+        tail = result.stderr.strip().splitlines()[-2:]
+        return ("data loss", f"SIGTERM left no {', '.join(missing)} (exit {result.rc}, "
+                             f"{result.wall_s:.1f} s; stderr: {tail})")
     info = json.loads((run / "training.json").read_text())
     if not info.get("interrupted"):
         return ("silent wrong", "training.json does not say the run was interrupted")
