@@ -145,6 +145,22 @@ def test_arrival_lead_ends_the_plans_early():
         MPCSettings(arrival_lead_s=-1.0)
 
 
+def _spy_arrivals(mpc, check=None) -> list:
+    """The (t, arrival) of every re-plan of ``mpc`` (its ``_arrival`` wrapped), each
+    ``(arrival, target)`` passed to ``check`` first if given."""
+    arrivals, real = [], mpc._arrival
+
+    def spy(t):
+        out = real(t)
+        if check is not None:
+            check(out)
+        arrivals.append((t, out[0]))
+        return out
+
+    mpc._arrival = spy
+    return arrivals
+
+
 def test_min_horizon_keeps_flying_after_the_nominal_arrival():
     """min_horizon_s H: once less than H is left to t_f - lead, each re-plan arrives at
     t + H (an ephemeris point, at most t_f) at the hold point as the leader holds it there,
@@ -154,20 +170,15 @@ def test_min_horizon_keeps_flying_after_the_nominal_arrival():
                                 "controllers.mpc.arrival_lead_s": 10.0,
                                 "controllers.mpc.min_horizon_s": 6.0})
     mpc = MPC.from_scenario(s)
-    arrivals = []
-    real = mpc._arrival
 
-    def spy(t):
-        out = real(t)
-        arrivals.append((t, out[0]))
+    def target_is_the_hold_point(out):
         # the target is the hold point at the arrival, as the ephemeris up to it says
         k = int(np.searchsorted(mpc._eph.t, out[0] - 1e-9))
         head = LeaderEphemeris(*(getattr(mpc._eph, f)[:k + 1]
                                  for f in ("t", "b", "v", "R", "omega")))
         np.testing.assert_allclose(out[1], head.target(mpc.p_f), rtol=0, atol=1e-12)
-        return out
 
-    mpc._arrival = spy
+    arrivals = _spy_arrivals(mpc, target_is_the_hold_point)
     a = simulate(s, mpc)
     assert len(mpc.replan_s) == 15  # every 2 s, 0 ... 28 s: on after the nominal 20 s
     for t, arrival in arrivals:
@@ -188,15 +199,7 @@ def test_overrun_horizon_moves_the_arrival_once_it_has_passed():
                                 "controllers.mpc.arrival_lead_s": 16.0,
                                 "controllers.mpc.overrun_horizon_s": 6.0})
     mpc = MPC.from_scenario(s)
-    arrivals = []
-    real = mpc._arrival
-
-    def spy(t):
-        out = real(t)
-        arrivals.append((t, out[0]))
-        return out
-
-    mpc._arrival = spy
+    arrivals = _spy_arrivals(mpc)
     a = simulate(s, mpc)
     got = dict(arrivals)
     assert all(got[t] == 14.0 for t in got if t < 14.0)
