@@ -272,14 +272,11 @@ class MPC:
                 and self._planned_arrival < end:
             self._planned_arrival = float(eph.t[point(min(t + s.overrun_horizon_s, end))])
         want = min(max(self._planned_arrival, t + s.min_horizon_s), end)
-        k = point(want)
         if want <= self.tf:  # the nominal arrival (at its nearest ephemeris point's pose)
             k = int(np.argmin(np.abs(eph.t - self.tf)))
-            R, w = eph.R[k], eph.omega[k]
-            return self.tf, np.concatenate((R @ self.p_f, R @ np.cross(w, self.p_f)))
-        p_f = self.p_f
-        R, w = eph.R[k], eph.omega[k]
-        return float(eph.t[k]), np.concatenate((R @ p_f, R @ np.cross(w, p_f)))
+            return self.tf, eph.target(self.p_f, k)
+        k = point(want)
+        return float(eph.t[k]), eph.target(self.p_f, k)
 
     def _horizon_to(self, t: float, arrival: float) -> Discretisation:
         """The plan's intervals from t to a moved ``arrival``: the re-plan

@@ -159,11 +159,11 @@ class LeaderEphemeris:
     R: np.ndarray
     omega: np.ndarray
 
-    def target(self, p_f) -> np.ndarray:
+    def target(self, p_f, k: int = -1) -> np.ndarray:
         """[r; ṙ] (6,) of the hold point p_f (leader axes) relative to the leader, in ECI,
-        at the last time of the ephemeris: R⁰ p_f and R⁰ (Ω⁰ × p_f)."""
+        at the ephemeris' time ``k`` (default: the last): R⁰ p_f and R⁰ (Ω⁰ × p_f)."""
         p_f = np.asarray(p_f, dtype=float)
-        R, w = self.R[-1], self.omega[-1]
+        R, w = self.R[k], self.omega[k]
         return np.concatenate((R @ p_f, R @ np.cross(w, p_f)))
 
 

@@ -68,7 +68,7 @@ def test_matches_numpy_holds_here_and_a_mismatch_keeps_the_row_path(monkeypatch)
 
     assert streams.matches_numpy()
     assert ProxOpsVectorEnv(2)._batched
-    monkeypatch.setattr(streams, "_MATCHES", [False])
+    monkeypatch.setattr(streams, "matches_numpy", lambda: False)
     assert not ProxOpsVectorEnv(2)._batched
 
 

@@ -246,6 +246,16 @@ class ProxOpsVectorEnv(VectorEnv):
         start_record(self._xs[i], self._ps[i], self._cfg, self._obs[i], self._outs[i],
                      self._accs[i])
 
+    def _reset_rows_one_by_one(self, rows: np.ndarray, seeds: Sequence[int | None] | None,
+                               options: Mapping[str, Any] | None) -> None:
+        """The row path of :meth:`_reset_rows` (``seeds[j]`` for row ``rows[j]``, None: its
+        own generator): every row drawn before any is committed, so a bad option leaves
+        every row as it was."""
+        drawn = [(int(i), self._draw_row(int(i), None if seeds is None else seeds[j], options))
+                 for j, i in enumerate(rows)]
+        for i, row in drawn:
+            self._commit_row(i, *row)
+
     def _reset_rows(self, rows: np.ndarray, seeds: Sequence[int | None] | None) -> None:
         """Draw and commit the next episode of each row in ``rows`` (int array) at once,
         ``seeds[j]`` seeding row ``rows[j]`` (None: its own generator, or a fresh random
@@ -254,10 +264,7 @@ class ProxOpsVectorEnv(VectorEnv):
         the same numbers as the row path), else row by row. Only a bad option can raise
         (row path), before any row changes."""
         if not self._batched:
-            drawn = [(int(i), self._draw_row(int(i), None if seeds is None else seeds[j],
-                                             None)) for j, i in enumerate(rows)]
-            for i, row in drawn:
-                self._commit_row(i, *row)
+            self._reset_rows_one_by_one(rows, seeds, None)
             return
         st = self._streams[rows]  # a copy: drawn on, committed below
         new_seeds = [self._seeds[i] for i in rows]
@@ -331,9 +338,7 @@ class ProxOpsVectorEnv(VectorEnv):
                 raise ValueError("options['reset_mask'] must select at least one row")
         rows = np.flatnonzero(mask)
         if options:  # pinned values: the row path
-            drawn = [(int(i), self._draw_row(int(i), seeds[i], options)) for i in rows]
-            for i, row in drawn:
-                self._commit_row(i, *row)
+            self._reset_rows_one_by_one(rows, [seeds[i] for i in rows], options)
         else:
             self._reset_rows(rows, [seeds[i] for i in rows])
         self._needs_reset[mask] = False

@@ -25,6 +25,8 @@ NumPy's own on many seeds.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numba import njit
 
@@ -195,9 +197,9 @@ def seed_streams(seeds, streams):
 _CHECK_SEEDS = (0, 1, 123_456_789, 2 ** 40 + 7, 2 ** 64 - 1)
 #: Draws of each kind per seed in that check.
 _CHECK_DRAWS = 64
-_MATCHES: list[bool] = []
 
 
+@functools.cache
 def matches_numpy() -> bool:
     """Whether this process's compiled streams give NumPy's numbers (checked once, cached):
     the tables are importable and, for :data:`_CHECK_SEEDS`, the seeding and
@@ -205,9 +207,7 @@ def matches_numpy() -> bool:
     ``np.random.Generator(np.random.PCG64(seed))`` bit for bit. NumPy does not promise its
     distributions' streams across versions; where they differ, the callers keep the
     per-row path with NumPy's own generators, so the numbers stay NumPy's."""
-    if not _MATCHES:
-        _MATCHES.append(_TABLES and _check_against_numpy())
-    return _MATCHES[0]
+    return _TABLES and _check_against_numpy()
 
 
 def _check_against_numpy() -> bool:
